@@ -1,0 +1,48 @@
+"""pmsm-fcs: finite-control-set model predictive current control for PMSM drives.
+
+The controllers of Yang et al., "Improved Multi-step FCS-MPCC with Disturbance
+Compensation for PMSM Drives": single-step MPCC, conventional N-step enumeration, the
+paper's improved multi-step (IM) search, and the ESO speed loop with disturbance
+compensation. Decisions are made in Rust (:mod:`pmsm_fcs._core`); :mod:`pmsm_fcs.reference`
+holds the same controllers in plain Python as the oracle for the tests.
+
+Examples
+--------
+>>> import pmsm_fcs as pf
+>>> ctrl = pf.Controller(pf.MotorParams.paper(), ts=30e-6, strategy="full", horizon=3)
+>>> ctrl.decide(0.0, 0.0, 0.0, 0.0, 0.0, 5.0, 0).evaluations
+(8, 64, 512)
+"""
+
+from __future__ import annotations
+
+from . import errors, reference
+from ._core import MAX_HORIZON, Controller, Decision, Eso, MotorParams, SpeedPi
+from ._core import __version__ as __version__
+from .errors import (
+    ArrayShapeError,
+    ArrayTypeError,
+    ParameterError,
+    PmsmFcsError,
+    StateIndexError,
+)
+from .switching import STATES, transitions, voltages_ab
+
+__all__ = [
+    "MAX_HORIZON",
+    "STATES",
+    "ArrayShapeError",
+    "ArrayTypeError",
+    "Controller",
+    "Decision",
+    "Eso",
+    "MotorParams",
+    "ParameterError",
+    "PmsmFcsError",
+    "SpeedPi",
+    "StateIndexError",
+    "errors",
+    "reference",
+    "transitions",
+    "voltages_ab",
+]

@@ -1,0 +1,413 @@
+"""The controllers in plain Python: the oracle for the tests and a reading of the paper.
+
+Same names and signatures as the compiled API (:class:`Controller`, :class:`SpeedPi`,
+:class:`Eso`, :class:`MotorParams`), no numpy and no Rust. Every arithmetic operation is
+done in the order the Rust core does it, so that decisions and costs agree bit for bit
+(``math.sin``/``math.cos`` are the platform libm that the Rust ``std`` build calls too).
+
+References
+----------
+Paper eq. 4-9 (model, delay compensation, cost), 10-13 (N-step enumeration), 14-21 (IM
+search), 22-24 (ESO and disturbance compensation); ``SPEC.md`` sections 2-6.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, replace
+from typing import Any, Optional
+
+from .errors import ParameterError, StateIndexError
+from .switching import nearest_zero_vector, same_voltage, transitions, voltages_ab
+
+INF = math.inf
+HORIZONS = {"single": (1, 1), "full": (1, 4), "im": (2, 4)}
+DEFAULT_HORIZON = {"single": 1, "full": 2, "im": 2}
+PAPER_B1 = 1200.0
+PAPER_B2 = 4000.0
+
+
+def _positive(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value > 0.0):
+        raise ParameterError(f"{name} = {value!r} is not allowed: expected a finite number > 0")
+
+
+def _non_negative(name: str, value: float) -> None:
+    if not (math.isfinite(value) and value >= 0.0):
+        raise ParameterError(f"{name} = {value!r} is not allowed: expected a finite number >= 0")
+
+
+def _saturate(x: float, limit: float) -> float:
+    if x > limit:
+        return limit
+    if x < -limit:
+        return -limit
+    return x
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """Motor and inverter parameters, SI units (paper Table 1); see the compiled class."""
+
+    rs: float
+    ld: float
+    lq: float
+    psi_f: float
+    p: int
+    j: float
+    b: float = 0.0
+    vdc: float = 311.0
+    i_max: float = 10.0
+
+    def __post_init__(self) -> None:
+        for name in ("rs", "ld", "lq", "psi_f"):
+            _positive(name, getattr(self, name))
+        if isinstance(self.p, bool) or not isinstance(self.p, int) or not 1 <= self.p <= 10_000:
+            raise ParameterError(
+                f"p = {self.p!r} is not allowed: expected an integer from 1 to 10000"
+            )
+        _positive("j", self.j)
+        _non_negative("b", self.b)
+        _positive("vdc", self.vdc)
+        _positive("i_max", self.i_max)
+
+    @staticmethod
+    def paper() -> MotorParams:
+        """The paper's motor (Table 1) with ``b = 0`` and ``i_max = 10 A``."""
+        return MotorParams(rs=1.3, ld=8.5e-3, lq=8.5e-3, psi_f=0.175, p=4, j=0.008)
+
+    def replace(self, **changes: Any) -> MotorParams:
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    @property
+    def k_inertia(self) -> float:
+        """``k = 2 J / (3 p psi_f)``: current per unit mechanical acceleration."""
+        return 2.0 * self.j / (3.0 * self.p * self.psi_f)
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The outcome of one decision; the fields of the compiled ``Decision``."""
+
+    state: int
+    cost: float
+    evaluations: tuple[int, ...]
+    limited: bool
+    fault: bool = False
+
+    @property
+    def total_evaluations(self) -> int:
+        return sum(self.evaluations)
+
+
+def _precedes(a: tuple[float, int, int], b: tuple[float, int, int]) -> bool:
+    """SPEC 4 order: lower cost, then fewer transitions from the parent, then index."""
+    return a[0] < b[0] or (a[0] == b[0] and (a[1] < b[1] or (a[1] == b[1] and a[2] < b[2])))
+
+
+def _best_index(keys: list[tuple[float, int, int]], skip=None) -> int:
+    best = -1
+    for k in keys:
+        if skip is not None and skip(k[2]):
+            continue
+        if best < 0 or _precedes(k, keys[best]):
+            best = k[2]
+    return best
+
+
+class Controller:
+    """FCS-MPC current controller in plain Python; see the compiled ``Controller``."""
+
+    def __init__(
+        self,
+        motor: Any,
+        ts: float = 30e-6,
+        strategy: str = "im",
+        horizon: Optional[int] = None,
+        lambda_sw: float = 0.0,
+        im_cost: str = "terminal",
+        angle_offset: float = 0.0,
+    ) -> None:
+        m = motor if isinstance(motor, MotorParams) else MotorParams(
+            **{k: getattr(motor, k) for k in ("rs", "ld", "lq", "psi_f", "p", "j", "b", "vdc",
+                                              "i_max")}
+        )
+        if strategy not in HORIZONS:
+            raise ParameterError(
+                f"strategy = {strategy!r} is not allowed: expected 'single', 'full' or 'im'"
+            )
+        if im_cost not in ("terminal", "accumulated"):
+            raise ParameterError(
+                f"im_cost = {im_cost!r} is not allowed: expected 'terminal' or 'accumulated'"
+            )
+        lo, hi = HORIZONS[strategy]
+        if horizon is None:
+            horizon = DEFAULT_HORIZON[strategy]
+        if not lo <= horizon <= hi:
+            raise ParameterError(
+                f"horizon = {horizon} is not allowed: expected {lo} to {hi} for strategy "
+                f"'{strategy}'"
+            )
+        _positive("ts", ts)
+        _non_negative("lambda_sw", lambda_sw)
+        if not (0.0 <= angle_offset <= 1.0):
+            raise ParameterError(
+                f"angle_offset = {angle_offset!r} is not allowed: expected a finite fraction "
+                "of a period in [0, 1]"
+            )
+        self.motor, self.ts, self.strategy, self.horizon = m, ts, strategy, horizon
+        self.lambda_sw, self.im_cost, self.angle_offset = lambda_sw, im_cost, angle_offset
+        # Per-controller constants of eq. 4-5.
+        g = ts / m.ld
+        h = ts / m.lq
+        self._a_d = 1.0 - m.rs * g
+        self._a_q = 1.0 - m.rs * h
+        self._lq_g = m.lq * g
+        self._ld_h = m.ld * h
+        self._psi_h = m.psi_f * h
+        u = voltages_ab(m.vdc)
+        self._g_u = [(g * ua, g * ub) for ua, ub in u]
+        self._h_u = [(h * ua, h * ub) for ua, ub in u]
+
+    # -- the model (SPEC 3) ---------------------------------------------------------
+    def _free(self, i_d: float, i_q: float) -> tuple[float, float]:
+        """Eq. 4-5 with zero voltage at the decision's speed."""
+        return (
+            self._a_d * i_d + self._b_d * i_q,
+            (self._c_q * i_d + self._a_q * i_q) - self._f_q,
+        )
+
+    def _input(self, j: int, c: float, s: float) -> tuple[float, float]:
+        """``(G ud, H uq)`` of state j at an angle of cosine c, sine s (Park)."""
+        gx, gy = self._g_u[j]
+        hx, hy = self._h_u[j]
+        return (gx * c + gy * s, hy * c - hx * s)
+
+    def _expand(self, i, parent: int, level: int, counts: list[int]):
+        """The eight children (current, stage cost, transitions) of one node."""
+        fd, fq = self._free(*i)
+        out = []
+        for j in range(8):
+            n = transitions(parent, j)
+            ud, uq = self._inputs[level - 1][j]
+            p = (fd + ud, fq + uq)
+            out.append((p, self._stage(p, n), n))
+            counts[level - 1] += 1
+        return out
+
+    def _stage(self, p: tuple[float, float], n: int) -> float:
+        """Eq. 8-9 and 12-13, with absolute values in the limit test (SPEC 4)."""
+        i_max = self.motor.i_max
+        if abs(p[0]) <= i_max and abs(p[1]) <= i_max:
+            g = abs(self._ref[0] - p[0]) + abs(self._ref[1] - p[1])
+        else:
+            g = INF
+        if self.lambda_sw != 0.0:
+            g = g + self.lambda_sw * n
+        return g
+
+    # -- one decision ---------------------------------------------------------------
+    def decide(
+        self,
+        i_d: float,
+        i_q: float,
+        theta_e: float,
+        w_e: float,
+        i_d_ref: float,
+        i_q_ref: float,
+        applied: int,
+    ) -> Decision:
+        """One decision at sample instant k; see the compiled ``Controller.decide``."""
+        if isinstance(applied, bool) or not isinstance(applied, int) or not 0 <= applied <= 7:
+            raise StateIndexError(
+                f"applied = {applied!r} is not a switching state: expected an integer in 0..=7"
+            )
+        values = (i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref)
+        if not all(math.isfinite(v) for v in values):
+            return Decision(nearest_zero_vector(applied), INF, (0,) * self.horizon, False, True)
+        self._b_d = self._lq_g * w_e
+        self._c_q = -(self._ld_h * w_e)
+        self._f_q = self._psi_h * w_e
+        self._ref = (i_d_ref, i_q_ref)
+        sin_t, cos_t = math.sin(theta_e), math.cos(theta_e)
+        # Delay compensation: u(k) rotated with theta_e(k) (SPEC 3).
+        fd, fq = self._free(i_d, i_q)
+        ud, uq = self._input(applied, cos_t, sin_t)
+        i1 = (fd + ud, fq + uq)
+        # Step n rotated with theta_e + (n + offset) w_e Ts, by successive rotations.
+        delta = w_e * self.ts
+        sd, cd = math.sin(delta), math.cos(delta)
+        d1 = (1.0 + self.angle_offset) * delta
+        s1, c1 = math.sin(d1), math.cos(d1)
+        c = cos_t * c1 - sin_t * s1
+        s = sin_t * c1 + cos_t * s1
+        self._inputs = []
+        for n in range(self.horizon):
+            if n > 0:
+                c, s = c * cd - s * sd, s * cd + c * sd
+            self._inputs.append([self._input(j, c, s) for j in range(8)])
+        counts = [0] * self.horizon
+        if self.strategy == "single":
+            level1 = self._expand(i1, applied, 1, counts)
+            keys = [(g, n, j) for j, (_, g, n) in enumerate(level1)]
+            best = _best_index(keys)
+            return self._finish(level1, best, level1[best][1], counts)
+        if self.strategy == "full":
+            return self._decide_full(i1, applied, counts)
+        return self._decide_im(i1, applied, counts)
+
+    def _finish(self, level1, state: int, cost: float, counts: list[int]) -> Decision:
+        limited = cost == INF
+        if limited:
+            keys = []
+            for j, (p, _, n) in enumerate(level1):
+                norm = p[0] * p[0] + p[1] * p[1]
+                keys.append((INF if math.isnan(norm) else norm, n, j))
+            state = _best_index(keys)
+        return Decision(state, cost, tuple(counts), limited, False)
+
+    def _decide_full(self, i1, applied: int, counts: list[int]) -> Decision:
+        """Eq. 10-13: all 8^N sequences; a level-1 value is the best over continuations."""
+        level1 = self._expand(i1, applied, 1, counts)
+
+        def best_continuation(i, state: int, acc: float, level: int) -> float:
+            best = INF
+            for j, (p, g, _) in enumerate(self._expand(i, state, level, counts)):
+                total = acc + g
+                v = total if level == self.horizon else best_continuation(p, j, total, level + 1)
+                if v < best:
+                    best = v
+            return best
+
+        values = [
+            g if self.horizon == 1 else best_continuation(p, j, g, 2)
+            for j, (p, g, _) in enumerate(level1)
+        ]
+        keys = [(values[j], n, j) for j, (_, _, n) in enumerate(level1)]
+        best = _best_index(keys)
+        return self._finish(level1, best, values[best], counts)
+
+    def _decide_im(self, i1, applied: int, counts: list[int]) -> Decision:
+        """Eq. 14-21: keep best and second best per node; decide on the last level."""
+
+        def best_two(children) -> list[int]:
+            keys = [(g, n, j) for j, (_, g, n) in enumerate(children)]
+            first = _best_index(keys)
+            second = _best_index(keys, skip=lambda j: same_voltage(j, first))
+            return [first, second]
+
+        level1 = self._expand(i1, applied, 1, counts)
+        kept = best_two(level1)
+        # A node: (current, state, branch, accumulated cost, feasible so far).
+        nodes = [
+            (level1[k][0], k, b, level1[k][1], level1[k][1] != INF) for b, k in enumerate(kept)
+        ]
+        branch_min = [INF, INF]
+        for level in range(2, self.horizon + 1):
+            nxt = []
+            for i, state, branch, acc, feasible in nodes:
+                children = self._expand(i, state, level, counts)
+                if level == self.horizon:
+                    for _, g, _ in children:
+                        if self.im_cost == "accumulated":
+                            v = acc + g
+                        else:
+                            v = g if feasible else INF
+                        if v < branch_min[branch]:
+                            branch_min[branch] = v
+                else:
+                    for k in best_two(children):
+                        g = children[k][1]
+                        nxt.append((children[k][0], k, branch, acc + g, feasible and g != INF))
+            nodes = nxt
+        if branch_min[0] <= branch_min[1]:
+            return self._finish(level1, kept[0], branch_min[0], counts)
+        return self._finish(level1, kept[1], branch_min[1], counts)
+
+
+class SpeedPi:
+    """PI speed controller with back-calculation anti-windup; see the compiled class."""
+
+    def __init__(self, kp: float, ki: float, ts: float, i_max: float) -> None:
+        _non_negative("kp", kp)
+        _non_negative("ki", ki)
+        _positive("ts", ts)
+        _positive("i_max", i_max)
+        self.kp, self.ki, self.ts, self.i_max = kp, ki, ts, i_max
+        self.integral = 0.0
+
+    @staticmethod
+    def from_bandwidth(motor: Any, ts: float, alpha: float) -> SpeedPi:
+        _positive("alpha", alpha)
+        k = 2.0 * motor.j / (3.0 * motor.p * motor.psi_f)
+        return SpeedPi(2.0 * alpha * k, alpha * alpha * k, ts, motor.i_max)
+
+    def output(self, w_ref: float, w_m: float) -> float:
+        e = w_ref - w_m
+        if not math.isfinite(e):
+            return _saturate(self.integral, self.i_max)
+        return _saturate(self.kp * e + self.integral, self.i_max)
+
+    def update(self, w_ref: float, w_m: float, i_q_ref: float) -> None:
+        e = w_ref - w_m
+        if not (math.isfinite(e) and math.isfinite(i_q_ref)):
+            return
+        u = self.kp * e + self.integral
+        nxt = self.integral + self.ki * self.ts * e + (i_q_ref - u)
+        if math.isfinite(nxt):
+            self.integral = nxt
+
+
+class Eso:
+    """Extended state observer with disturbance compensation (eq. 22-24)."""
+
+    def __init__(self, k: float, kp: float, b1: float, b2: float, ts: float,
+                 i_max: float) -> None:
+        _positive("k", k)
+        _non_negative("kp", kp)
+        _non_negative("b1", b1)
+        _non_negative("b2", b2)
+        _positive("ts", ts)
+        _positive("i_max", i_max)
+        self.k, self.kp, self.b1, self.b2, self.ts, self.i_max = k, kp, b1, b2, ts, i_max
+        self.z1 = 0.0
+        self.z2 = 0.0
+
+    @staticmethod
+    def paper(motor: Any, ts: float, alpha: float) -> Eso:
+        _positive("alpha", alpha)
+        k = 2.0 * motor.j / (3.0 * motor.p * motor.psi_f)
+        return Eso(k, k * alpha, PAPER_B1, PAPER_B2, ts, motor.i_max)
+
+    @staticmethod
+    def from_bandwidth(motor: Any, ts: float, w0: float, alpha: float) -> Eso:
+        _positive("w0", w0)
+        _positive("alpha", alpha)
+        k = 2.0 * motor.j / (3.0 * motor.p * motor.psi_f)
+        return Eso(k, k * alpha, 2.0 * w0, w0 * w0, ts, motor.i_max)
+
+    def reset(self, z1: float = 0.0, z2: float = 0.0) -> None:
+        if not math.isfinite(z1):
+            raise ParameterError(f"z1 = {z1!r} is not allowed: expected a finite number")
+        if not math.isfinite(z2):
+            raise ParameterError(f"z2 = {z2!r} is not allowed: expected a finite number")
+        self.z1, self.z2 = z1, z2
+
+    def output(self, w_ref: float) -> float:
+        u0 = self.kp * (w_ref - self.z1)
+        if not math.isfinite(u0):
+            return _saturate(-(self.k * self.z2), self.i_max)
+        return _saturate(u0 - self.k * self.z2, self.i_max)
+
+    def update(self, w_m: float, i_q_ref: float) -> None:
+        e = self.z1 - w_m
+        z1 = self.z1 + self.ts * (i_q_ref / self.k + self.z2 - self.b1 * e)
+        z2 = self.z2 + self.ts * -(self.b2 * e)
+        if math.isfinite(z1) and math.isfinite(z2):
+            self.z1, self.z2 = z1, z2
+
+
+__all__ = ["Controller", "Decision", "Eso", "MotorParams", "SpeedPi"]

@@ -1,0 +1,123 @@
+//! The controller: one decision per sample instant (SPEC 3-5).
+
+use crate::cost::CostTerms;
+use crate::math::sin_cos;
+use crate::model::{HorizonInputs, PredictionModel};
+use crate::params::{ControllerConfig, Error, MotorParams, Strategy, MAX_HORIZON};
+use crate::search::{decide_full, decide_im, decide_single, Decision, Tree};
+use crate::switching::{nearest_zero_vector, N_STATES};
+use nalgebra::Vector2;
+
+/// What the controller gets at sample instant k.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measurement {
+    /// Measured `id(k)`, `iq(k)` [A].
+    pub i_d: f64,
+    pub i_q: f64,
+    /// Electrical angle `theta_e(k)` [rad].
+    pub theta_e: f64,
+    /// Electrical speed `w_e(k)` [rad/s], held over the horizon.
+    pub w_e: f64,
+    /// References `id*`, `iq*` [A].
+    pub i_d_ref: f64,
+    pub i_q_ref: f64,
+    /// `u(k)`: the state chosen at k-1, applied during [k, k+1).
+    pub applied: u8,
+}
+
+impl Measurement {
+    fn is_finite(&self) -> bool {
+        self.i_d.is_finite()
+            && self.i_q.is_finite()
+            && self.theta_e.is_finite()
+            && self.w_e.is_finite()
+            && self.i_d_ref.is_finite()
+            && self.i_q_ref.is_finite()
+    }
+}
+
+/// An FCS-MPC current controller. It holds no state between decisions (the previous
+/// state arrives in the measurement), so one controller may serve many drives and threads.
+#[derive(Clone, Copy, Debug)]
+pub struct Controller {
+    motor: MotorParams,
+    config: ControllerConfig,
+    model: PredictionModel,
+}
+
+impl Controller {
+    /// Validates the parameters and precomputes the model's constants.
+    pub fn new(motor: MotorParams, config: ControllerConfig) -> Result<Self, Error> {
+        motor.validate()?;
+        config.validate()?;
+        Ok(Self {
+            motor,
+            config,
+            model: PredictionModel::new(&motor, config.ts),
+        })
+    }
+
+    pub fn motor(&self) -> &MotorParams {
+        &self.motor
+    }
+
+    pub fn config(&self) -> &ControllerConfig {
+        &self.config
+    }
+
+    /// One decision. Fails only for an `applied` outside 0..=7; a non-finite
+    /// measurement gives a `fault` decision (the nearest zero vector, nothing evaluated).
+    pub fn decide(&self, m: &Measurement) -> Result<Decision, Error> {
+        if m.applied as usize >= N_STATES {
+            return Err(Error::StateIndex {
+                name: "applied",
+                value: m.applied as i64,
+            });
+        }
+        let applied = m.applied as usize;
+        let horizon = self.config.horizon;
+        if !m.is_finite() {
+            return Ok(Decision {
+                state: nearest_zero_vector(applied) as u8,
+                cost: f64::INFINITY,
+                evaluations: [0; MAX_HORIZON],
+                horizon: horizon as u8,
+                limited: false,
+                fault: true,
+            });
+        }
+        let speed = self.model.at_speed(m.w_e);
+        let (sin_t, cos_t) = sin_cos(m.theta_e);
+        let i1 = self.model.compensate_delay(
+            &speed,
+            Vector2::new(m.i_d, m.i_q),
+            applied,
+            cos_t,
+            sin_t,
+        );
+        let mut inputs: HorizonInputs = [[Vector2::zeros(); N_STATES]; MAX_HORIZON];
+        self.model.horizon_inputs(
+            horizon,
+            m.w_e,
+            cos_t,
+            sin_t,
+            self.config.angle_offset,
+            &mut inputs,
+        );
+        let tree = Tree {
+            model: &self.model,
+            speed,
+            inputs: &inputs,
+            cost: CostTerms {
+                reference: Vector2::new(m.i_d_ref, m.i_q_ref),
+                i_max: self.motor.i_max,
+                lambda_sw: self.config.lambda_sw,
+            },
+        };
+        Ok(match self.config.strategy {
+            Strategy::Single => decide_single(&tree, i1, applied),
+            Strategy::Full => decide_full(&tree, i1, applied, horizon),
+            Strategy::Im => decide_im(&tree, i1, applied, horizon, self.config.im_cost),
+        })
+    }
+}

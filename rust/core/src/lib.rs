@@ -1,0 +1,27 @@
+//! Finite-control-set model predictive current control (FCS-MPCC) for PMSM drives.
+//!
+//! The controllers of Yang, Liu, Wang and Yang, "Improved Multi-step FCS-MPCC with
+//! Disturbance Compensation for PMSM Drives": single-step MPCC, conventional N-step
+//! enumeration (eq. 10-13), the improved multi-step "IM" search (eq. 14-21) and the
+//! extended state observer with disturbance compensation (eq. 22-24).
+//!
+//! The crate has no Python in it, allocates nothing while deciding, and builds without
+//! `std` (`--no-default-features`), so the controller that the Python tests check is the
+//! controller that could be flashed. `../shared/SPEC.md` of the project fixes every detail
+//! (state order, timing, cost, ties, evaluation counting).
+#![cfg_attr(not(feature = "std"), no_std)]
+#![forbid(unsafe_code)]
+
+pub mod controller;
+pub mod cost;
+pub mod math;
+pub mod model;
+pub mod params;
+pub mod search;
+pub mod speed;
+pub mod switching;
+
+pub use controller::{Controller, Measurement};
+pub use params::{ControllerConfig, Error, ImCost, MotorParams, Strategy, MAX_HORIZON};
+pub use search::Decision;
+pub use speed::{Eso, SpeedPi};

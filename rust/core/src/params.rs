@@ -1,0 +1,273 @@
+//! Motor and controller parameters (SPEC 1), their validation, and the error type.
+
+use core::fmt;
+
+/// Longest prediction horizon any strategy accepts.
+pub const MAX_HORIZON: usize = 6;
+
+/// Parameters of a PMSM and its inverter, SI units (paper eq. 1-3, Table 1).
+///
+/// The controller gets its own copy (its model of the motor), separate from the plant's,
+/// so that parameter mismatch can be studied.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorParams {
+    /// Stator resistance `R_s` [ohm].
+    pub rs: f64,
+    /// d-axis inductance `L_d` [H].
+    pub ld: f64,
+    /// q-axis inductance `L_q` [H].
+    pub lq: f64,
+    /// Permanent-magnet flux linkage `psi_f` [Wb].
+    pub psi_f: f64,
+    /// Pole pairs `p`.
+    pub p: u32,
+    /// Rotor inertia `J` [kg m^2].
+    pub j: f64,
+    /// Viscous friction `B` [N m s].
+    pub b: f64,
+    /// DC-link voltage `V_dc` [V].
+    pub vdc: f64,
+    /// Current limit `i_max` on |i_d| and |i_q| [A] (paper eq. 9).
+    pub i_max: f64,
+}
+
+impl MotorParams {
+    /// The paper's motor (Table 1) with our defaults `B = 0`, `i_max = 10 A`.
+    pub const fn paper() -> Self {
+        Self {
+            rs: 1.3,
+            ld: 8.5e-3,
+            lq: 8.5e-3,
+            psi_f: 0.175,
+            p: 4,
+            j: 0.008,
+            b: 0.0,
+            vdc: 311.0,
+            i_max: 10.0,
+        }
+    }
+
+    /// Checks that every parameter is finite and physical.
+    pub fn validate(&self) -> Result<(), Error> {
+        positive("rs", self.rs)?;
+        positive("ld", self.ld)?;
+        positive("lq", self.lq)?;
+        positive("psi_f", self.psi_f)?;
+        if self.p == 0 {
+            return Err(Error::parameter("p", 0.0, "a positive integer"));
+        }
+        positive("j", self.j)?;
+        non_negative("b", self.b)?;
+        positive("vdc", self.vdc)?;
+        positive("i_max", self.i_max)?;
+        Ok(())
+    }
+
+    /// `k = 2 J / (3 p psi_f)`: the current per unit of mechanical acceleration
+    /// (paper eq. 22, 24).
+    pub fn k_inertia(&self) -> f64 {
+        2.0 * self.j / (3.0 * self.p as f64 * self.psi_f)
+    }
+}
+
+/// The search strategies of SPEC 5.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Strategy {
+    /// One-step prediction of the 8 states (paper eq. 6-9).
+    Single,
+    /// Exhaustive enumeration of the 8^N sequences (paper eq. 10-13).
+    Full,
+    /// The paper's improved multi-step search (eq. 14-21).
+    Im,
+}
+
+impl Strategy {
+    /// The name used at the Python surface.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Strategy::Single => "single",
+            Strategy::Full => "full",
+            Strategy::Im => "im",
+        }
+    }
+
+    /// Parses a name as given at the Python surface.
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "single" => Some(Strategy::Single),
+            "full" => Some(Strategy::Full),
+            "im" => Some(Strategy::Im),
+            _ => None,
+        }
+    }
+
+    /// The horizons this strategy accepts, inclusive.
+    pub const fn horizon_range(self) -> (usize, usize) {
+        match self {
+            Strategy::Single => (1, 1),
+            Strategy::Full => (1, 4),
+            Strategy::Im => (2, 4),
+        }
+    }
+
+    /// The horizon used when none is given.
+    pub const fn default_horizon(self) -> usize {
+        match self {
+            Strategy::Single => 1,
+            Strategy::Full | Strategy::Im => 2,
+        }
+    }
+}
+
+/// What the IM decision compares at the last level (SPEC 5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ImCost {
+    /// The last level's stage cost only (paper eq. 19-21), the default.
+    Terminal,
+    /// The stage costs summed along the path from level 1.
+    Accumulated,
+}
+
+impl ImCost {
+    pub const fn name(self) -> &'static str {
+        match self {
+            ImCost::Terminal => "terminal",
+            ImCost::Accumulated => "accumulated",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Self> {
+        match name {
+            "terminal" => Some(ImCost::Terminal),
+            "accumulated" => Some(ImCost::Accumulated),
+            _ => None,
+        }
+    }
+}
+
+/// How the controller searches, and its sample time.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig {
+    /// Sample (control) period `T_s` [s].
+    pub ts: f64,
+    pub strategy: Strategy,
+    /// Prediction horizon N.
+    pub horizon: usize,
+    /// Weight of the switching effort (legs that change state), default 0 (SPEC 4).
+    pub lambda_sw: f64,
+    pub im_cost: ImCost,
+    /// Extra fraction of a period added to the rotation angle of each horizon step
+    /// (SPEC 3), in [0, 1]; default 0.
+    pub angle_offset: f64,
+}
+
+impl ControllerConfig {
+    /// The paper's IM MPCC at horizon 2 with a 30 us period.
+    pub const fn paper_im() -> Self {
+        Self {
+            ts: 30e-6,
+            strategy: Strategy::Im,
+            horizon: 2,
+            lambda_sw: 0.0,
+            im_cost: ImCost::Terminal,
+            angle_offset: 0.0,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), Error> {
+        positive("ts", self.ts)?;
+        let (min, max) = self.strategy.horizon_range();
+        if self.horizon < min || self.horizon > max {
+            return Err(Error::Horizon {
+                strategy: self.strategy,
+                horizon: self.horizon,
+                min,
+                max,
+            });
+        }
+        non_negative("lambda_sw", self.lambda_sw)?;
+        if !(self.angle_offset >= 0.0 && self.angle_offset <= 1.0) {
+            return Err(Error::parameter(
+                "angle_offset",
+                self.angle_offset,
+                "a finite fraction of a period in [0, 1]",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Everything that can be wrong with what a caller passes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Error {
+    /// A real-valued parameter outside its allowed range.
+    Parameter {
+        name: &'static str,
+        value: f64,
+        allowed: &'static str,
+    },
+    /// A horizon the strategy does not accept.
+    Horizon {
+        strategy: Strategy,
+        horizon: usize,
+        min: usize,
+        max: usize,
+    },
+    /// A switching-state index outside 0..=7.
+    StateIndex { name: &'static str, value: i64 },
+}
+
+impl Error {
+    pub const fn parameter(name: &'static str, value: f64, allowed: &'static str) -> Self {
+        Error::Parameter {
+            name,
+            value,
+            allowed,
+        }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Error::Parameter {
+                name,
+                value,
+                allowed,
+            } => write!(f, "{name} = {value:?} is not allowed: expected {allowed}"),
+            Error::Horizon {
+                strategy,
+                horizon,
+                min,
+                max,
+            } => write!(
+                f,
+                "horizon = {horizon} is not allowed for strategy '{}': expected {min} to {max}",
+                strategy.name()
+            ),
+            Error::StateIndex { name, value } => write!(
+                f,
+                "{name} = {value} is not a switching state: expected an integer in 0..=7"
+            ),
+        }
+    }
+}
+
+#[cfg(feature = "std")]
+impl std::error::Error for Error {}
+
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::parameter(name, value, "a finite number > 0"))
+    }
+}
+
+pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<(), Error> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::parameter(name, value, "a finite number >= 0"))
+    }
+}

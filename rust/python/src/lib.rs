@@ -1,0 +1,22 @@
+//! `pmsm_fcs._core`: the PyO3 face of `pmsm-fcs-core`. It converts types and errors and
+//! releases the GIL around batches; every computation happens in the core crate.
+
+mod batch;
+mod controller;
+mod errors;
+mod params;
+mod speed;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MAX_HORIZON", pmsm_fcs_core::MAX_HORIZON)?;
+    m.add_class::<params::MotorParams>()?;
+    m.add_class::<controller::Decision>()?;
+    m.add_class::<controller::Controller>()?;
+    m.add_class::<speed::SpeedPi>()?;
+    m.add_class::<speed::Eso>()?;
+    Ok(())
+}
