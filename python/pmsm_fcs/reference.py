@@ -131,9 +131,15 @@ class Controller:
         im_cost: str = "terminal",
         angle_offset: float = 0.0,
     ) -> None:
-        m = motor if isinstance(motor, MotorParams) else MotorParams(
-            **{k: getattr(motor, k) for k in ("rs", "ld", "lq", "psi_f", "p", "j", "b", "vdc",
-                                              "i_max")}
+        m = (
+            motor
+            if isinstance(motor, MotorParams)
+            else MotorParams(
+                **{
+                    k: getattr(motor, k)
+                    for k in ("rs", "ld", "lq", "psi_f", "p", "j", "b", "vdc", "i_max")
+                }
+            )
         )
         if strategy not in HORIZONS:
             raise ParameterError(
@@ -259,7 +265,23 @@ class Controller:
             return self._decide_full(i1, applied, counts)
         return self._decide_im(i1, applied, counts)
 
+    def candidates(
+        self,
+        i_d: float,
+        i_q: float,
+        theta_e: float,
+        w_e: float,
+        i_d_ref: float,
+        i_q_ref: float,
+        applied: int,
+    ) -> list[tuple[tuple[float, float], float, int]]:
+        """The eight level-1 candidates of a decision: (predicted current, stage cost,
+        leg transitions from ``applied``), in state order. For readers and tests."""
+        self.decide(i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref, applied)
+        return self._level1
+
     def _finish(self, level1, state: int, cost: float, counts: list[int]) -> Decision:
+        self._level1 = level1
         limited = cost == INF
         if limited:
             keys = []
@@ -329,7 +351,7 @@ class Controller:
 
 
 class SpeedPi:
-    """PI speed controller with back-calculation anti-windup; see the compiled class."""
+    """PI speed controller with conditional-integration anti-windup; see the compiled class."""
 
     def __init__(self, kp: float, ki: float, ts: float, i_max: float) -> None:
         _non_negative("kp", kp)
@@ -356,7 +378,9 @@ class SpeedPi:
         if not (math.isfinite(e) and math.isfinite(i_q_ref)):
             return
         u = self.kp * e + self.integral
-        nxt = self.integral + self.ki * self.ts * e + (i_q_ref - u)
+        if (u > i_q_ref and e > 0.0) or (u < i_q_ref and e < 0.0):
+            return  # the applied output was limited and e pushes further into the limit
+        nxt = _saturate(self.integral + self.ki * self.ts * e, self.i_max)
         if math.isfinite(nxt):
             self.integral = nxt
 
@@ -364,8 +388,7 @@ class SpeedPi:
 class Eso:
     """Extended state observer with disturbance compensation (eq. 22-24)."""
 
-    def __init__(self, k: float, kp: float, b1: float, b2: float, ts: float,
-                 i_max: float) -> None:
+    def __init__(self, k: float, kp: float, b1: float, b2: float, ts: float, i_max: float) -> None:
         _positive("k", k)
         _non_negative("kp", kp)
         _non_negative("b1", b1)

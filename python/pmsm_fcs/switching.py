@@ -41,6 +41,4 @@ def voltages_ab(vdc: float) -> list[tuple[float, float]]:
     """
     scale_a = (2.0 / 3.0) * vdc
     scale_b = vdc / math.sqrt(3.0)
-    return [
-        (scale_a * (sa - (sb + sc) * 0.5), scale_b * (sb - sc)) for sa, sb, sc in STATES
-    ]
+    return [(scale_a * (sa - (sb + sc) * 0.5), scale_b * (sb - sc)) for sa, sb, sc in STATES]

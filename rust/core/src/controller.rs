@@ -88,13 +88,9 @@ impl Controller {
         }
         let speed = self.model.at_speed(m.w_e);
         let (sin_t, cos_t) = sin_cos(m.theta_e);
-        let i1 = self.model.compensate_delay(
-            &speed,
-            Vector2::new(m.i_d, m.i_q),
-            applied,
-            cos_t,
-            sin_t,
-        );
+        let i1 =
+            self.model
+                .compensate_delay(&speed, Vector2::new(m.i_d, m.i_q), applied, cos_t, sin_t);
         let mut inputs: HorizonInputs = [[Vector2::zeros(); N_STATES]; MAX_HORIZON];
         self.model.horizon_inputs(
             horizon,

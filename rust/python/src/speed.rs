@@ -5,10 +5,11 @@ use crate::params::MotorParams;
 use pmsm_fcs_core as core_;
 use pyo3::prelude::*;
 
-/// PI speed controller with back-calculation anti-windup (SPEC 6).
+/// PI speed controller with conditional-integration anti-windup (SPEC 6).
 ///
 /// ``iq* = sat(kp e + I)`` with ``e = w_ref - w_m``; ``update`` advances ``I`` by
-/// ``ki ts e`` plus the part of the output that saturation cut off.
+/// ``ki ts e`` (clamped to ``+-i_max``) unless the applied output was limited and ``e``
+/// pushes further into the limit.
 ///
 /// Parameters
 /// ----------

@@ -3,9 +3,10 @@
 use super::saturate;
 use crate::params::{non_negative, positive, Error, MotorParams};
 
-/// `iq* = sat(kp e + I)`, `e = w* - w_m`, with back-calculation anti-windup: the
-/// integrator advances by `ki ts e` plus the part of its last output that saturation
-/// cut off, so it never winds past the limit.
+/// `iq* = sat(kp e + I)`, `e = w* - w_m`, with conditional-integration anti-windup: the
+/// integrator advances by `ki ts e` unless the output applied was limited and `e` pushes
+/// further into that limit, and it is clamped to `+-i_max`, so the output leaves the
+/// limit as soon as the error reverses.
 ///
 /// Tuning rule ([`SpeedPi::from_bandwidth`]): the mechanical plant is
 /// `w_m' = iq / k - T_L / J`, `k = 2 J / (3 p psi_f)`; `kp = 2 alpha k`, `ki = alpha^2 k`
@@ -85,7 +86,12 @@ impl SpeedPi {
             return;
         }
         let u = self.kp * e + self.integral;
-        let next = self.integral + self.ki * self.ts * e + (i_q_ref - u);
+        // Limited from above (u > applied) and e > 0, or from below and e < 0: hold.
+        let winds_up = (u > i_q_ref && e > 0.0) || (u < i_q_ref && e < 0.0);
+        if winds_up {
+            return;
+        }
+        let next = saturate(self.integral + self.ki * self.ts * e, self.i_max);
         if next.is_finite() {
             self.integral = next;
         }

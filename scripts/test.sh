@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# All tests, Rust and Python, from a fresh clone: makes .venv, installs the package with its
+# test extras (this compiles the Rust extension), then checks formatting and lints, runs
+# cargo test, builds the core without std, and runs pytest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+[ -x .venv/bin/python ] || "$PY" -m venv .venv
+# shellcheck disable=SC1091
+. .venv/bin/activate
+export PYO3_PYTHON="$PWD/.venv/bin/python"
+python -m pip install -q --upgrade pip
+python -m pip install -q -e ".[test]"
+
+echo "== cargo fmt / clippy"
+cargo fmt --all -- --check
+cargo clippy --workspace --all-targets -q -- -D warnings
+echo "== cargo test (core)"
+PROPTEST_CASES=${PROPTEST_CASES:-2000} cargo test -q -p pmsm-fcs-core
+echo "== no_std build of the core"
+cargo build -q -p pmsm-fcs-core --no-default-features --lib
+echo "== ruff"
+ruff check python tests benches examples
+ruff format --check python tests benches examples
+echo "== pytest"
+python -m pytest "$@"

@@ -1,0 +1,61 @@
+"""hypothesis strategies shared by the property tests."""
+
+from __future__ import annotations
+
+from hypothesis import strategies as st
+
+import pmsm_fcs as pf
+
+#: (strategy, horizon) pairs the controllers accept (SPEC 5).
+CONFIGS = [("single", 1)] + [("full", n) for n in (1, 2, 3, 4)] + [("im", n) for n in (2, 3, 4)]
+
+PAPER = pf.MotorParams.paper()
+
+# Currents inside and beyond i_max = 10 A, speeds of both signs up to ~5000 rpm electrical.
+currents = st.floats(-16.0, 16.0, allow_nan=False)
+references = st.floats(-12.0, 12.0, allow_nan=False)
+angles = st.floats(-50.0, 50.0, allow_nan=False)
+speeds = st.floats(-2200.0, 2200.0, allow_nan=False)
+states = st.integers(0, 7)
+lambdas = st.one_of(st.just(0.0), st.floats(0.0, 2.0))
+offsets = st.one_of(st.just(0.0), st.floats(0.0, 1.0))
+sample_times = st.sampled_from([10e-6, 20e-6, 30e-6, 50e-6, 100e-6])
+
+
+@st.composite
+def motors(draw):
+    """The paper's motor, or a random salient or non-salient one."""
+    if draw(st.booleans()):
+        return PAPER
+    return pf.MotorParams(
+        rs=draw(st.floats(0.05, 5.0)),
+        ld=draw(st.floats(1e-3, 30e-3)),
+        lq=draw(st.floats(1e-3, 30e-3)),
+        psi_f=draw(st.floats(0.02, 0.5)),
+        p=draw(st.integers(1, 8)),
+        j=draw(st.floats(1e-4, 0.1)),
+        vdc=draw(st.floats(24.0, 700.0)),
+        i_max=draw(st.floats(1.0, 20.0)),
+    )
+
+
+@st.composite
+def measurements(draw):
+    """The seven arguments of ``decide``."""
+    return (
+        draw(currents),
+        draw(currents),
+        draw(angles),
+        draw(speeds),
+        draw(references),
+        draw(references),
+        draw(states),
+    )
+
+
+@st.composite
+def speed_inputs(draw, n_max: int = 60):
+    """A sequence of (w_ref, w_m, disturbance on iq) for the speed-loop blocks."""
+    n = draw(st.integers(1, n_max))
+    w = st.floats(-600.0, 600.0, allow_nan=False)
+    return [(draw(w), draw(w), draw(st.floats(-15.0, 15.0))) for _ in range(n)]

@@ -1,0 +1,136 @@
+"""The Rust controllers against the plain-Python reference, on random inputs.
+
+The reference performs the same floating-point operations in the same order, and
+``math.sin``/``math.cos`` are the libm that the Rust ``std`` build calls, so the applied
+state, the per-level counts, the flags *and the cost* must agree bit for bit: no tolerance.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import pmsm_fcs as pf
+from pmsm_fcs import reference
+
+from strategies import CONFIGS, lambdas, measurements, motors, offsets, sample_times
+
+# The reference is slow at large trees (full-4: 4680 evaluations in Python).
+EXAMPLES = {("full", 4): 25, ("full", 3): 80, ("im", 4): 120}
+
+
+def _same(d, r) -> None:
+    assert d.state == r.state
+    assert d.evaluations == r.evaluations
+    assert d.limited == r.limited
+    assert d.fault == r.fault
+    # Bit for bit: the same operations in the same order (see the module docstring).
+    assert d.cost == r.cost or (math.isnan(d.cost) and math.isnan(r.cost))
+
+
+@pytest.mark.parametrize(("strategy", "horizon"), CONFIGS)
+def test_rust_equals_reference(strategy, horizon):
+    @settings(
+        max_examples=EXAMPLES.get((strategy, horizon), 200),
+        deadline=None,
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+    @given(
+        motor=motors(),
+        ts=sample_times,
+        lam=lambdas,
+        offset=offsets,
+        im_cost=st.sampled_from(["terminal", "accumulated"]),
+        m=measurements(),
+    )
+    def check(motor, ts, lam, offset, im_cost, m):
+        kw = dict(
+            ts=ts,
+            strategy=strategy,
+            horizon=horizon,
+            lambda_sw=lam,
+            im_cost=im_cost,
+            angle_offset=offset,
+        )
+        d = pf.Controller(motor, **kw).decide(*m)
+        r = reference.Controller(motor, **kw).decide(*m)
+        _same(d, r)
+        assert not math.isnan(d.cost)
+        assert 0 <= d.state <= 7
+
+    check()
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    cfg=st.sampled_from(CONFIGS[:4] + CONFIGS[5:7]),
+    batch=st.lists(measurements(), min_size=1, max_size=12),
+)
+def test_batch_equals_single_decisions(cfg, batch):
+    strategy, horizon = cfg
+    ctrl = pf.Controller(pf.MotorParams.paper(), strategy=strategy, horizon=horizon)
+    cols = list(zip(*batch))
+    arrays = [np.array(c, dtype=np.float64) for c in cols[:6]]
+    applied = np.array(cols[6], dtype=np.int64)
+    out = ctrl.decide_batch(*arrays, applied, details=True)
+    states = ctrl.decide_batch(*arrays, applied.astype(np.uint8))
+    for k, m in enumerate(batch):
+        d = ctrl.decide(*m)
+        assert out["state"][k] == d.state == states[k]
+        assert out["cost"][k] == d.cost
+        assert tuple(out["evaluations"][k]) == d.evaluations
+        assert bool(out["limited"][k]) == d.limited
+        assert bool(out["fault"][k]) == d.fault
+
+
+@settings(max_examples=150, deadline=None)
+@given(horizon=st.sampled_from([2, 3, 4]), motor=motors(), m=measurements(), lam=lambdas)
+def test_im_applies_best_or_second_best_of_level_one(horizon, motor, m, lam):
+    d = pf.Controller(motor, strategy="im", horizon=horizon, lambda_sw=lam).decide(*m)
+    if d.limited:
+        return
+    level1 = reference.Controller(motor, strategy="single", lambda_sw=lam).candidates(*m)
+    keys = sorted((g, n, j) for j, (_, g, n) in enumerate(level1))
+    best = keys[0][2]
+    second = next(k[2] for k in keys if not pf.switching.same_voltage(k[2], best))
+    assert d.state in (best, second)
+
+
+@settings(max_examples=150, deadline=None)
+@given(motor=motors(), m=measurements(), lam=lambdas)
+def test_full_horizon_one_is_single(motor, m, lam):
+    single = pf.Controller(motor, strategy="single", lambda_sw=lam).decide(*m)
+    full = pf.Controller(motor, strategy="full", horizon=1, lambda_sw=lam).decide(*m)
+    assert (single.state, single.cost, single.evaluations, single.limited) == (
+        full.state,
+        full.cost,
+        full.evaluations,
+        full.limited,
+    )
+
+
+@settings(max_examples=100, deadline=None)
+@given(motor=motors(), m=measurements(), horizon=st.sampled_from([2, 3]))
+def test_full_cost_is_a_lower_bound_of_every_sequence_it_could_apply(motor, m, horizon):
+    # The full search's cost is the minimum over all 8^N summed costs; in particular no
+    # greedy (IM accumulated) path can be cheaper.
+    full = pf.Controller(motor, strategy="full", horizon=horizon).decide(*m)
+    im = pf.Controller(motor, strategy="im", horizon=horizon, im_cost="accumulated").decide(*m)
+    assert full.cost <= im.cost
+
+
+@settings(max_examples=100, deadline=None)
+@given(m=measurements())
+def test_non_finite_measurement_gives_a_fault_decision(m):
+    bad = list(m)
+    bad[hash(m) % 6] = float("nan")
+    for strategy, horizon in CONFIGS:
+        d = pf.Controller(pf.MotorParams.paper(), strategy=strategy, horizon=horizon).decide(*bad)
+        r = reference.Controller(pf.MotorParams.paper(), strategy=strategy, horizon=horizon)
+        _same(d, r.decide(*bad))
+        assert d.fault and d.state in (0, 7)
+        assert d.evaluations == (0,) * horizon
