@@ -22,5 +22,7 @@ cargo build -q -p pmsm-fcs-core --no-default-features --lib
 echo "== ruff"
 ruff check python tests benches examples
 ruff format --check python tests benches examples
+echo "== stubs match the compiled module"
+python -m mypy.stubtest pmsm_fcs._core
 echo "== pytest"
 python -m pytest "$@"

@@ -110,7 +110,11 @@ pub fn decide_batch<'py>(
         .map(|a| a.as_slice())
         .collect::<Result<Vec<_>, _>>()?;
     let states = state_array(applied, "applied")?;
-    let mut lengths: Vec<(&str, usize)> = NAMES.iter().copied().zip(slices.iter().map(|s| s.len())).collect();
+    let mut lengths: Vec<(&str, usize)> = NAMES
+        .iter()
+        .copied()
+        .zip(slices.iter().map(|s| s.len()))
+        .collect();
     lengths.push(("applied", states.len()));
     let n = common_length(&lengths)?;
     let ctrl = *ctrl;

@@ -142,10 +142,19 @@ impl Controller {
         angle_offset: f64,
     ) -> PyResult<Self> {
         let motor = MotorParams::from_any(motor)?;
-        let strategy = Strategy::from_name(strategy)
-            .ok_or_else(|| parameter("strategy", format!("{strategy:?}"), "'single', 'full' or 'im'"))?;
+        let strategy = Strategy::from_name(strategy).ok_or_else(|| {
+            parameter(
+                "strategy",
+                format!("{strategy:?}"),
+                "'single', 'full' or 'im'",
+            )
+        })?;
         let im_cost = ImCost::from_name(im_cost).ok_or_else(|| {
-            parameter("im_cost", format!("{im_cost:?}"), "'terminal' or 'accumulated'")
+            parameter(
+                "im_cost",
+                format!("{im_cost:?}"),
+                "'terminal' or 'accumulated'",
+            )
         })?;
         let horizon = match horizon {
             None => strategy.default_horizon(),

@@ -223,15 +223,7 @@ impl MotorParams {
     fn to_dict_inner(&self) -> Vec<(&'static str, f64)> {
         let m = &self.inner;
         let v = [
-            m.rs,
-            m.ld,
-            m.lq,
-            m.psi_f,
-            m.p as f64,
-            m.j,
-            m.b,
-            m.vdc,
-            m.i_max,
+            m.rs, m.ld, m.lq, m.psi_f, m.p as f64, m.j, m.b, m.vdc, m.i_max,
         ];
         FIELDS.iter().copied().zip(v).collect()
     }
