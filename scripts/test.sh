@@ -20,8 +20,8 @@ PROPTEST_CASES=${PROPTEST_CASES:-2000} cargo test -q -p pmsm-fcs-core
 echo "== no_std build of the core"
 cargo build -q -p pmsm-fcs-core --no-default-features --lib
 echo "== ruff"
-ruff check python tests benches examples
-ruff format --check python tests benches examples
+ruff check .
+ruff format --check .
 echo "== stubs match the compiled module"
 python -m mypy.stubtest pmsm_fcs._core
 echo "== pytest"
