@@ -241,9 +241,10 @@ def test_bad_ts_is_rejected(ts, batch):
         plant.step((0.0, 0.0), ts)
 
 
+@pytest.mark.parametrize("held", [False, True], ids=["free", "held"])
 @pytest.mark.parametrize("batch", [1, 2])
-def test_bad_voltage_and_load_are_rejected(batch):
-    plant = Plant(PAPER, batch=batch)
+def test_bad_voltage_and_load_are_rejected(batch, held):
+    plant = Plant(PAPER, batch=batch, held_speed=held)
     plant.reset(i_d=1.0, i_q=2.0, w_m=3.0, theta_e=4.0)
     before = plant._x.copy()
     with pytest.raises(ArrayShapeError, match="u_ab"):

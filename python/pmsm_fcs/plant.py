@@ -361,6 +361,7 @@ class Plant:
             _float_array(name, getattr(value, name), shape)
             for name in ("i_d", "i_q", "w_m", "theta_e")
         ]
+        new[3] = np.mod(new[3], TWO_PI)
         self._x[:] = new
 
     def reset(self, i_d: Any = 0.0, i_q: Any = 0.0, w_m: Any = 0.0, theta_e: Any = 0.0) -> None:
@@ -410,10 +411,11 @@ class Plant:
             return
         ts = _check_ts(ts)
         u = _float_array("u_ab", u_ab, (self.batch, 2))
+        load = _float_array("t_l", t_l, (self.batch,))
         if self.held_speed:
             self._step_held(u[:, 0], u[:, 1], ts)
         else:
-            self._step_rk4(u[:, 0], u[:, 1], ts, _float_array("t_l", t_l, (self.batch,)))
+            self._step_rk4(u[:, 0], u[:, 1], ts, load)
         np.mod(self._x[3], TWO_PI, out=self._x[3])
 
     def _step_scalar(self, u_ab: Any, ts: Any, t_l: Any) -> None:
