@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+import warnings
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
@@ -131,8 +134,8 @@ def test_each_drive_may_have_its_own_parameters():
     for k in range(50):
         states = np.array([k % 8, (3 * k) % 8, (5 * k + 1) % 8])
         batch.step_state(states, 30e-6, np.array([0.0, 1.0, -2.0]))
-        for s, st, tl in zip(singles, states, (0.0, 1.0, -2.0)):
-            s.step_state(int(st), 30e-6, tl)
+        for s, sv, tl in zip(singles, states, (0.0, 1.0, -2.0)):
+            s.step_state(int(sv), 30e-6, tl)
     for d, s in enumerate(singles):
         for name in ("i_d", "i_q", "w_m", "theta_e"):
             np.testing.assert_allclose(
@@ -309,3 +312,32 @@ def test_transforms_round_trip_and_amplitude_invariance():
     np.testing.assert_allclose(dq_to_abc(d, q, th), (i_a, i_b, i_c), atol=1e-14)
     # A pure q current at theta = 0 lies on beta: i_a = 0, i_b = -i_c = sqrt(3)/2 i_q.
     np.testing.assert_allclose(dq_to_abc(0.0, 2.0, 0.0), (0.0, math.sqrt(3), -math.sqrt(3)))
+
+
+finite_or_not = st.floats(allow_nan=True, allow_infinity=True)
+sizable = st.floats(min_value=-1e308, max_value=1e308) | st.sampled_from([0.0, 5e-324, -1e-300])
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    batch=st.sampled_from([1, 2]),
+    held=st.booleans(),
+    x0=st.tuples(sizable, sizable, sizable, sizable),
+    u=st.tuples(finite_or_not, finite_or_not),
+    ts=finite_or_not,
+    t_l=finite_or_not,
+)
+def test_arbitrary_floats_give_a_finite_state_or_a_project_error(batch, held, x0, u, ts, t_l):
+    """Issue 5: NaN, inf, subnormals, +-1e308 anywhere: a finite state or a documented error."""
+    plant = Plant(PAPER, batch=batch, held_speed=held)
+    plant.reset(*x0)
+    before = plant._x.copy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warning leaks out either
+        try:
+            plant.step(u, ts, t_l)
+        except (ParameterError, ArrayShapeError, ArrayTypeError):
+            np.testing.assert_array_equal(plant._x, before)  # a refused step changes nothing
+            return
+    assert np.isfinite(plant._x).all()
+    assert ((plant.state.theta_e >= 0.0) & (plant.state.theta_e < 2 * math.pi)).all()

@@ -165,6 +165,19 @@ def _float_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
     return out
 
 
+def _wrap(theta: np.ndarray) -> np.ndarray:
+    """Angles into [0, 2 pi); a tiny negative angle would round to 2 pi itself, that is 0."""
+    r = np.mod(theta, TWO_PI)
+    return np.where(r < TWO_PI, r, 0.0)
+
+
+def _diverged(u_ab: Any, ts: Any, t_l: Any) -> str:
+    return (
+        f"u_ab = {u_ab!r}, ts = {ts!r}, t_l = {t_l!r} are not allowed: from this state they "
+        "drive it to non-finite values (far outside any physical drive); the state is unchanged"
+    )
+
+
 def _check_states(states: Any) -> np.ndarray:
     arr = np.asarray(states)
     if arr.dtype.kind not in "iu":
@@ -248,6 +261,8 @@ def _expm(a: np.ndarray) -> np.ndarray:
     below 0.5**17 / 17! ~ 2e-20, far under double precision; tested against scipy.
     """
     norm = float(np.abs(a).sum(axis=-1).max()) if a.size else 0.0
+    if not math.isfinite(norm):  # overflowed parameters: the caller rejects the nan result
+        return np.full_like(a, math.nan)
     squarings = max(0, math.ceil(math.log2(norm / 0.5))) if norm > 0.5 else 0
     a = a / (2.0**squarings)
     eye = np.broadcast_to(np.eye(a.shape[-1]), a.shape)
@@ -267,7 +282,8 @@ def _held_coefficients(par: dict[str, np.ndarray], ts: float, w_m: np.ndarray) -
     Returns an array of shape (10, B): the i_d row then the i_q row, five entries each.
     """
     rs, ld, lq, psi_f, p = par["rs"], par["ld"], par["lq"], par["psi_f"], par["p"]
-    w_e = p * w_m
+    with np.errstate(over="ignore"):
+        w_e = p * w_m
     a = np.zeros((w_m.shape[0], 5, 5))
     a[:, 0, 0] = -rs / ld
     a[:, 0, 1] = w_e * lq / ld
@@ -279,7 +295,8 @@ def _held_coefficients(par: dict[str, np.ndarray], ts: float, w_m: np.ndarray) -
     # (u_d, u_q) of a constant alpha-beta vector seen from a frame turning at w_e.
     a[:, 2, 3] = w_e
     a[:, 3, 2] = -w_e
-    phi = _expm(a * ts)
+    with np.errstate(over="ignore", invalid="ignore"):
+        phi = _expm(a * ts)
     return np.concatenate([phi[:, 0, :], phi[:, 1, :]], axis=1).T.copy()
 
 
@@ -361,7 +378,7 @@ class Plant:
             _float_array(name, getattr(value, name), shape)
             for name in ("i_d", "i_q", "w_m", "theta_e")
         ]
-        new[3] = np.mod(new[3], TWO_PI)
+        new[3] = _wrap(new[3])
         self._x[:] = new
 
     def reset(self, i_d: Any = 0.0, i_q: Any = 0.0, w_m: Any = 0.0, theta_e: Any = 0.0) -> None:
@@ -371,7 +388,7 @@ class Plant:
             _float_array("i_d", i_d, shape),
             _float_array("i_q", i_q, shape),
             _float_array("w_m", w_m, shape),
-            np.mod(_float_array("theta_e", theta_e, shape), TWO_PI),
+            _wrap(_float_array("theta_e", theta_e, shape)),
         ]
         self._x[:] = new
 
@@ -412,11 +429,16 @@ class Plant:
         ts = _check_ts(ts)
         u = _float_array("u_ab", u_ab, (self.batch, 2))
         load = _float_array("t_l", t_l, (self.batch,))
-        if self.held_speed:
-            self._step_held(u[:, 0], u[:, 1], ts)
-        else:
-            self._step_rk4(u[:, 0], u[:, 1], ts, load)
-        np.mod(self._x[3], TWO_PI, out=self._x[3])
+        # Absurd but finite inputs (1e300 V) overflow: refuse them, keep the state.
+        with np.errstate(over="ignore", invalid="ignore"):
+            if self.held_speed:
+                new = self._step_held(u[:, 0], u[:, 1], ts)
+            else:
+                new = self._step_rk4(u[:, 0], u[:, 1], ts, load)
+        if not np.isfinite(new).all():
+            raise ParameterError(_diverged(u_ab, ts, t_l))
+        new[3] = _wrap(new[3])
+        self._x[:] = new
 
     def _step_scalar(self, u_ab: Any, ts: Any, t_l: Any) -> None:
         """B == 1 in plain floats: no numpy temporaries in the loop (called ~1e5 times a run)."""
@@ -456,7 +478,15 @@ class Plant:
             theta += self._p1 * w_m * ts
         else:
             i_d, i_q, w_m, theta = self._rk4_scalar(i_d, i_q, w_m, theta, u_a, u_b, ts, t_l)
-        self._x1[:] = (i_d, i_q, w_m, theta % TWO_PI)
+        if not (
+            math.isfinite(i_d)
+            and math.isfinite(i_q)
+            and math.isfinite(w_m)
+            and math.isfinite(theta)
+        ):
+            raise ParameterError(_diverged(u_ab, ts, t_l))
+        theta %= TWO_PI
+        self._x1[:] = (i_d, i_q, w_m, theta if theta < TWO_PI else 0.0)
 
     def _rk4_scalar(
         self,
@@ -520,7 +550,7 @@ class Plant:
         if len(self._cache) > _CACHE_SIZE:
             self._cache.popitem(last=False)
 
-    def _step_held(self, u_a: np.ndarray, u_b: np.ndarray, ts: float) -> None:
+    def _step_held(self, u_a: np.ndarray, u_b: np.ndarray, ts: float) -> np.ndarray:
         x = self._x
         key = (ts, x[2].tobytes())
         c = self._cache.get(key)
@@ -530,12 +560,16 @@ class Plant:
         co, si = np.cos(x[3]), np.sin(x[3])
         u_d = u_a * co + u_b * si
         u_q = u_b * co - u_a * si
-        i_d = c[0] * x[0] + c[1] * x[1] + c[2] * u_d + c[3] * u_q + c[4]
-        x[1] = c[5] * x[0] + c[6] * x[1] + c[7] * u_d + c[8] * u_q + c[9]
-        x[0] = i_d
-        x[3] += self._par["p"] * x[2] * ts
+        return np.stack(
+            (
+                c[0] * x[0] + c[1] * x[1] + c[2] * u_d + c[3] * u_q + c[4],
+                c[5] * x[0] + c[6] * x[1] + c[7] * u_d + c[8] * u_q + c[9],
+                x[2],
+                x[3] + self._par["p"] * x[2] * ts,
+            )
+        )
 
-    def _step_rk4(self, u_a: np.ndarray, u_b: np.ndarray, ts: float, t_l: np.ndarray) -> None:
+    def _step_rk4(self, u_a: np.ndarray, u_b: np.ndarray, ts: float, t_l: np.ndarray) -> np.ndarray:
         """Vectorised twin of :meth:`_rk4_scalar` (same augmented state and scheme)."""
         rs, ld_p, lq_p, psi_p, p, b, inv_ld, inv_lq, inv_j, k_t, kd_t = self._rk4_const
         x = self._x
@@ -563,7 +597,7 @@ class Plant:
             k3 = f(z + (0.5 * h) * k2)
             k4 = f(z + h * k3)
             z += (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-        x[:] = z[:4]
+        return z[:4]
 
 
 def simulate_open_loop(
