@@ -16,7 +16,7 @@ Examples
 
 from __future__ import annotations
 
-from . import errors, reference
+from . import errors, metrics, plant, reference, transforms
 from ._core import MAX_HORIZON, Controller, Decision, Eso, MotorParams, SpeedPi
 from ._core import __version__ as __version__
 from .errors import (
@@ -26,6 +26,7 @@ from .errors import (
     PmsmFcsError,
     StateIndexError,
 )
+from .plant import OpenLoopResult, Plant, PlantState, simulate_open_loop, voltage_ab
 from .switching import STATES, transitions, voltages_ab
 
 __all__ = [
@@ -37,12 +38,20 @@ __all__ = [
     "Decision",
     "Eso",
     "MotorParams",
+    "OpenLoopResult",
     "ParameterError",
+    "Plant",
+    "PlantState",
     "PmsmFcsError",
     "SpeedPi",
     "StateIndexError",
     "errors",
+    "metrics",
+    "plant",
     "reference",
+    "simulate_open_loop",
+    "transforms",
     "transitions",
+    "voltage_ab",
     "voltages_ab",
 ]
