@@ -125,3 +125,7 @@ def test_simulate_command(tmp_path, capsys):
         cli.main(["simulate", "--scenario", "nope", "--out", str(npz)])
     with pytest.raises(SystemExit):
         cli.main(["simulate", "--scenario", "steady", "--mismatch", "x=2", "--out", str(npz)])
+    # A bad value is an error message and exit code 2, not a traceback.
+    bad = ["simulate", "--scenario", "steady", "--mismatch", "ld=-1", "--out", str(npz)]
+    assert cli.main(bad) == 2
+    assert "ld = " in capsys.readouterr().err

@@ -12,7 +12,7 @@ Fig. 5 (load step 0 -> 5 -> 0 N m), Fig. 8 (load step 0 -> 2 N m).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import matplotlib
@@ -128,7 +128,7 @@ def phase_currents_figure(path: Any, runs: Labelled, span: tuple[float, float], 
 
 
 def sweep_figure(
-    path: Any, ts_us: Sequence[float], series: dict[str, dict[str, Sequence[float]]]
+    path: Any, ts_us: Sequence[float], series: Mapping[str, Mapping[str, Sequence[float]]]
 ) -> None:
     """Metrics against the sample time, one line per controller.
 

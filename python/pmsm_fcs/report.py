@@ -66,7 +66,7 @@ THD50HZ = MAIN + ("im_acc", "full2")
 
 #: The paper's numbers (SPEC 10), to compare against, never to tune to. load_step_exp:
 #: (e_max [rpm], t_c speed [s], t_c torque [s]); offsets_exp: (speed [rpm], torque [N m]).
-PAPER = {
+PAPER: dict[str, dict[str, tuple[float, ...]]] = {
     "thd_sim": {"mpcc": (1.034, 1.046, 1.040), "im": (0.773, 0.796, 0.792),
                 "im_dc": (0.737, 0.776, 0.759)},
     "thd_exp": {"mpcc": (10.552, 10.519, 10.538), "im": (8.012, 8.133, 8.087)},
@@ -125,6 +125,7 @@ FIGURE_RUNS = {
 
 
 def config(scenario: Scenario, variant: Variant, ts: float) -> sim.SimConfig:
+    """The simulation of one scenario with one controller row at sample time ``ts``."""
     return scenario.config(
         strategy=variant.strategy,
         horizon=variant.horizon,
@@ -259,7 +260,7 @@ def evaluate(scenario: Scenario, variant: Variant, r: sim.Results) -> list[dict[
 # -- running ---------------------------------------------------------------------------
 def execute(quick: bool, show_progress: bool = True) -> tuple[list[dict], dict, int]:
     """Run the plan; returns (records, traces for the figures, periods simulated)."""
-    from tqdm import tqdm
+    from tqdm import tqdm  # type: ignore[import-untyped]
 
     records: list[dict[str, Any]] = []
     traces: dict[tuple[str, str], sim.Results] = {}
@@ -317,6 +318,7 @@ def reproduce(out: Any = "reproduce", quick: bool = False, show_progress: bool =
 
 
 def register(subparsers: Any) -> None:
+    """Add the ``reproduce`` subcommand (see :mod:`pmsm_fcs.cli`)."""
     p = subparsers.add_parser(
         "reproduce",
         help="run the paper's scenarios; write report.md, results.json and figures",
@@ -355,7 +357,7 @@ def _rel(new: Optional[float], old: Optional[float]) -> Optional[float]:
 
 
 def _paper_rel(table: str, new: str, old: str) -> float:
-    return 100.0 * (np.mean(PAPER[table][new]) / np.mean(PAPER[table][old]) - 1.0)
+    return 100.0 * float(np.mean(PAPER[table][new]) / np.mean(PAPER[table][old]) - 1.0)
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
@@ -610,7 +612,10 @@ def markdown(records: Sequence[dict], figures: dict[str, str], quick: bool, elap
         "THD50 = sqrt(sum_{h=2..50} I_h^2) / I_1; TD = all non-fundamental content up to "
         "Nyquist (DC excluded) over I_1; both on the phase currents sampled once per period, "
         "at the period starts, with the fundamental at the mean electrical speed of the "
-        "window. f_sw = leg transitions / (6 T), the average device switching frequency. "
+        "window. Broadband ripple leaks into each harmonic's resolution band, whose width "
+        "falls as 1 / (window length), so THD50 of a longer window is lower: hence the stated "
+        "window and the sub-window range. "
+        "f_sw = leg transitions / (6 T), the average device switching frequency. "
         "Speed pp and mean deviation are taken against the reference, torque std about the "
         "load.\n",
         "## 2. Steady state at zero load (paper Fig. 4c)\n",

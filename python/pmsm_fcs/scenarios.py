@@ -112,9 +112,11 @@ class Scenario:
             raise ParameterError(f"{where}: window and event names {names} must be unique")
 
     def load_at(self, t: float) -> float:
+        """Load torque [N m] at time ``t``."""
         return self.load_nm.value_at(t)
 
     def speed_rpm_at(self, t: float) -> float:
+        """Speed reference [rpm] at time ``t``."""
         return self.speed_rpm.value_at(t)
 
     def f1_hz(self, window: Window, pole_pairs: int) -> float:
@@ -152,11 +154,11 @@ class Scenario:
             w_ref=w_ref,
             t_load=self.load_nm,
             t_end=self.t_end,
-            label=self.name,
-            **overrides,
+            **{"label": self.name, **overrides},
         )
 
     def to_dict(self) -> dict[str, Any]:
+        """The scenario as JSON-able data."""
         return {
             "name": self.name,
             "description": self.description,
@@ -248,6 +250,7 @@ QUICK_PRESETS: dict[str, Scenario] = {
 
 
 def names() -> tuple[str, ...]:
+    """The names of the presets."""
     return tuple(PRESETS)
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import sys
 import time
 from typing import Any
 
@@ -38,6 +39,7 @@ def _mismatch(text: str) -> tuple[str, float]:
 
 
 def register(subparsers: Any) -> None:
+    """Add the ``simulate`` subcommand (see :mod:`pmsm_fcs.cli`)."""
     p = subparsers.add_parser(
         "simulate",
         help="simulate one scenario with one controller; save .npz (and .csv)",
@@ -67,6 +69,15 @@ def register(subparsers: Any) -> None:
 
 
 def main(args: Any) -> int:
+    """Run ``pmsm-fcs simulate`` with parsed arguments; returns the exit code."""
+    try:
+        return _simulate(args)
+    except ParameterError as exc:  # a bad value: say which, without a traceback
+        print(f"pmsm-fcs simulate: error: {exc}", file=sys.stderr)
+        return 2
+
+
+def _simulate(args: Any) -> int:
     from . import _core
     from . import report as rep
     from . import simulation as sim

@@ -122,9 +122,11 @@ class Steps:
         return values[np.searchsorted(times, np.asarray(t, dtype=float), side="right")]
 
     def value_at(self, t: float) -> float:
+        """The profile at one time ``t`` as a float."""
         return float(self(t))
 
     def to_dict(self) -> dict[str, Any]:
+        """The profile as JSON-able data."""
         return {
             "kind": "steps",
             "initial": self.initial,
@@ -287,10 +289,12 @@ class SimConfig:
 
     @property
     def n_periods(self) -> int:
+        """Number of control periods K simulated."""
         return max(1, int(round(self.t_end / self.ts)))
 
     @property
     def noisy(self) -> bool:
+        """Whether the measurement differs from the plant state (noise or offsets)."""
         return (
             self.current_noise_std > 0.0
             or self.speed_noise_std > 0.0
@@ -299,6 +303,7 @@ class SimConfig:
         )
 
     def replace(self, **changes: Any) -> SimConfig:
+        """A copy with some fields changed (validated again)."""
         return replace(self, **changes)
 
     def controller(self) -> Any:
@@ -386,12 +391,14 @@ class Results:
 
     @property
     def ts(self) -> float:
+        """The control period of the run [s]."""
         return float(self.metadata["ts"])
 
     def __len__(self) -> int:
         return len(self.t)
 
     def arrays(self) -> dict[str, np.ndarray]:
+        """The logged arrays by name, in :data:`RESULT_FIELDS` order."""
         return {name: getattr(self, name) for name in RESULT_FIELDS}
 
     def window(self, t0: float, t1: float) -> Results:
@@ -409,10 +416,12 @@ class Results:
 
     def save_npz(self, path: Any) -> None:
         """Write the arrays and the metadata (as a JSON string ``metadata``) to ``path``."""
-        np.savez(path, metadata=np.array(json.dumps(self.metadata)), **self.arrays())
+        data: dict[str, Any] = dict(self.arrays(), metadata=np.array(json.dumps(self.metadata)))
+        np.savez(path, **data)
 
     @classmethod
     def load_npz(cls, path: Any) -> Results:
+        """Read what :meth:`save_npz` wrote."""
         with np.load(path) as data:
             arrays = {name: data[name] for name in RESULT_FIELDS}
             meta = json.loads(str(data["metadata"]))
