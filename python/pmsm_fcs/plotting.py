@@ -34,11 +34,11 @@ def _save(fig: Any, path: Any) -> None:
 
 
 def _moving_mean(x: np.ndarray, n: int) -> np.ndarray:
-    """Mean over the last ``n`` samples (fewer at the start)."""
+    """Centred mean over ``n`` samples (fewer at the ends), so a step is not delayed."""
     c = np.concatenate([[0.0], np.cumsum(x)])
-    k = np.arange(1, len(x) + 1)
-    lo = np.maximum(k - n, 0)
-    return (c[k] - c[lo]) / (k - lo)
+    i = np.arange(len(x))
+    lo, hi = np.maximum(i - n // 2, 0), np.minimum(i + n - n // 2, len(x))
+    return (c[hi] - c[lo]) / (hi - lo)
 
 
 def _speed_torque(axes: Any, runs: Labelled, t0: float = 0.0, t1: float = np.inf,
@@ -57,11 +57,11 @@ def _speed_torque(axes: Any, runs: Labelled, t0: float = 0.0, t1: float = np.inf
     ax_w.plot(r.t[keep], rad_s_to_rpm(r.w_ref[keep]), "k--", lw=0.8, label="reference")
     ax_t.plot(r.t[keep], r.T_L[keep], "k--", lw=0.8, label="load")
     ax_w.set_ylabel("speed [rpm]")
-    what = f"{smooth_s * 1e3:g} ms mean of " if smooth_s > 0 else ""
+    what = f"{smooth_s * 1e3:g} ms centred mean of " if smooth_s > 0 else ""
     ax_t.set_ylabel(f"{what}$T_e$ [N m]")
     ax_t.set_xlabel("t [s]")
     ax_w.legend(fontsize=7, loc="lower right")
-    ax_t.legend(fontsize=7, loc="upper right")
+    ax_t.legend(fontsize=7, loc="center right")
     for ax in axes:
         ax.grid(alpha=0.3)
 
