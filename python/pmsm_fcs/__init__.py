@@ -16,7 +16,7 @@ Examples
 
 from __future__ import annotations
 
-from . import errors, metrics, plant, reference, transforms
+from . import errors, metrics, plant, reference, scenarios, simulation, transforms
 from ._core import MAX_HORIZON, Controller, Decision, Eso, MotorParams, SpeedPi
 from ._core import __version__ as __version__
 from .errors import (
@@ -27,6 +27,7 @@ from .errors import (
     StateIndexError,
 )
 from .plant import OpenLoopResult, Plant, PlantState, simulate_open_loop, voltage_ab
+from .simulation import Results, SimConfig, Steps, run, run_batch
 from .switching import STATES, transitions, voltages_ab
 
 __all__ = [
@@ -43,13 +44,20 @@ __all__ = [
     "Plant",
     "PlantState",
     "PmsmFcsError",
+    "Results",
+    "SimConfig",
     "SpeedPi",
     "StateIndexError",
+    "Steps",
     "errors",
     "metrics",
     "plant",
     "reference",
+    "run",
+    "run_batch",
+    "scenarios",
     "simulate_open_loop",
+    "simulation",
     "transforms",
     "transitions",
     "voltage_ab",
