@@ -1,11 +1,11 @@
 //! The controller: one decision per sample instant (SPEC 3-5).
 
-use crate::cost::CostTerms;
+use crate::cost::{free_limit, CostTerms};
 use crate::math::sin_cos;
-use crate::model::{HorizonInputs, PredictionModel};
+use crate::model::PredictionModel;
 use crate::params::{ControllerConfig, Error, MotorParams, Strategy, MAX_HORIZON};
 use crate::search::{decide_full, decide_im, decide_single, Decision, Tree};
-use crate::switching::{nearest_zero_vector, N_STATES};
+use crate::switching::{nearest_zero_vector, N_STATES, TRANSITIONS};
 use nalgebra::Vector2;
 
 /// What the controller gets at sample instant k.
@@ -43,6 +43,10 @@ pub struct Controller {
     motor: MotorParams,
     config: ControllerConfig,
     model: PredictionModel,
+    /// `lambda_sw * transitions(a, b)`, the switching term of the stage cost (SPEC 4).
+    switching: [[f64; N_STATES]; N_STATES],
+    /// The node-level limit test's thresholds ([`crate::cost::free_limit`]).
+    free_limit: Vector2<f64>,
 }
 
 impl Controller {
@@ -50,10 +54,14 @@ impl Controller {
     pub fn new(motor: MotorParams, config: ControllerConfig) -> Result<Self, Error> {
         motor.validate()?;
         config.validate()?;
+        let switching = TRANSITIONS.map(|row| row.map(|n| config.lambda_sw * n as f64));
+        let model = PredictionModel::new(&motor, config.ts);
         Ok(Self {
             motor,
             config,
-            model: PredictionModel::new(&motor, config.ts),
+            model,
+            switching,
+            free_limit: free_limit(motor.i_max, model.input_bound()),
         })
     }
 
@@ -86,34 +94,46 @@ impl Controller {
                 fault: true,
             });
         }
+        Ok(match (self.config.strategy, horizon) {
+            (Strategy::Single, _) | (_, 1) => self.search::<1>(m, applied),
+            (_, 2) => self.search::<2>(m, applied),
+            (_, 3) => self.search::<3>(m, applied),
+            _ => self.search::<4>(m, applied),
+        })
+    }
+
+    /// The decision for a valid, finite measurement at horizon `H` (the configured one;
+    /// a const parameter so that each search is compiled for its tree's shape).
+    #[inline(always)]
+    fn search<const H: usize>(&self, m: &Measurement, applied: usize) -> Decision {
         let speed = self.model.at_speed(m.w_e);
         let (sin_t, cos_t) = sin_cos(m.theta_e);
         let i1 =
             self.model
                 .compensate_delay(&speed, Vector2::new(m.i_d, m.i_q), applied, cos_t, sin_t);
-        let mut inputs: HorizonInputs = [[Vector2::zeros(); N_STATES]; MAX_HORIZON];
-        self.model.horizon_inputs(
-            horizon,
-            m.w_e,
-            cos_t,
-            sin_t,
-            self.config.angle_offset,
-            &mut inputs,
-        );
+        let (inputs, finite) =
+            self.model
+                .horizon_inputs::<H>(m.w_e, cos_t, sin_t, self.config.angle_offset);
         let tree = Tree {
             model: &self.model,
             speed,
-            inputs: &inputs,
+            inputs,
             cost: CostTerms {
                 reference: Vector2::new(m.i_d_ref, m.i_q_ref),
                 i_max: self.motor.i_max,
                 lambda_sw: self.config.lambda_sw,
+                free_limit: if finite {
+                    self.free_limit
+                } else {
+                    Vector2::new(f64::NAN, f64::NAN)
+                },
             },
+            switching: (self.config.lambda_sw != 0.0).then_some(&self.switching),
         };
-        Ok(match self.config.strategy {
+        match self.config.strategy {
             Strategy::Single => decide_single(&tree, i1, applied),
-            Strategy::Full => decide_full(&tree, i1, applied, horizon),
-            Strategy::Im => decide_im(&tree, i1, applied, horizon, self.config.im_cost),
-        })
+            Strategy::Full => decide_full(&tree, i1, applied),
+            Strategy::Im => decide_im(&tree, i1, applied, self.config.im_cost),
+        }
     }
 }

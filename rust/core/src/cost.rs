@@ -1,6 +1,8 @@
 //! The stage cost (SPEC 4, paper eq. 8-9 and 12-13).
 
 use crate::math::abs;
+use crate::model::StepInputs;
+use crate::switching::N_STATES;
 use nalgebra::Vector2;
 
 /// What the stage cost needs besides the prediction.
@@ -10,9 +12,56 @@ pub struct CostTerms {
     pub reference: Vector2<f64>,
     pub i_max: f64,
     pub lambda_sw: f64,
+    /// `(T_d, T_q)`: a node whose free response has `|f_d| <= T_d` and `|f_q| <= T_q` has
+    /// no child beyond the limit ([`free_limit`]); NaN (no node passes) when the input
+    /// terms of the decision are not finite.
+    pub free_limit: Vector2<f64>,
+}
+
+/// The node-level limit test's thresholds `T = (i_max - U) - 2^-40 i_max`, where `U`
+/// bounds every input term `|G ud_j|`, `|H uq_j|`
+/// ([`crate::model::PredictionModel::input_bound`]).
+///
+/// Exact, not a heuristic: `T` is below `i_max - U` even after its own rounding, so
+/// `|f| <= T` gives `|f + u_j| <= |f| + |u_j| <= i_max` in exact arithmetic, and then the
+/// rounded `|fl(f + u_j)| <= i_max` because rounding is monotone and `i_max` is a double.
+/// Such a node's children need no limit test: their costs are the same numbers. A
+/// negative `T` (an input term alone can reach the limit) lets no node pass.
+pub fn free_limit(i_max: f64, input_bound: Vector2<f64>) -> Vector2<f64> {
+    let margin = i_max * (1.0 / 1_099_511_627_776.0);
+    Vector2::new(
+        (i_max - input_bound.x) - margin,
+        (i_max - input_bound.y) - margin,
+    )
+}
+
+/// Predicted currents and stage costs of the eight children of one node, one array each,
+/// indexed by the child's switching state.
+#[derive(Clone, Copy, Debug)]
+pub struct Children {
+    pub i_d: [f64; N_STATES],
+    pub i_q: [f64; N_STATES],
+    pub g: [f64; N_STATES],
 }
 
 impl CostTerms {
+    /// Whether no child of any of the `N` nodes with free responses `(free_d[n],
+    /// free_q[n])` can be beyond the limit ([`free_limit`]).
+    #[inline(always)]
+    pub fn all_inside<const N: usize>(&self, free_d: &[f64; N], free_q: &[f64; N]) -> bool {
+        let mut inside = true;
+        for n in 0..N {
+            inside &= self.inside(free_d[n], free_q[n]);
+        }
+        inside
+    }
+
+    /// Whether a node with free response `(f_d, f_q)` has no child beyond the limit.
+    #[inline(always)]
+    fn inside(&self, f_d: f64, f_q: f64) -> bool {
+        (abs(f_d) <= self.free_limit.x) & (abs(f_q) <= self.free_limit.y)
+    }
+
     /// `g = |id* - id| + |iq* - iq| (+ lambda_sw * transitions)`, and `+inf` when
     /// `|id| > i_max` or `|iq| > i_max` (eq. 9, with absolute values). The limit test is
     /// written so that a NaN prediction also counts as a violation: a cost is never NaN.
@@ -27,6 +76,192 @@ impl CostTerms {
             g + self.lambda_sw * transitions as f64
         } else {
             g
+        }
+    }
+
+    /// The eight children `free + (G ud_j, H uq_j)` of a node and their stage costs: the
+    /// same numbers as [`CostTerms::stage`] of each, computed lane by lane without branches.
+    ///
+    /// `switching[j]` is `lambda_sw * transitions(parent, j)` (`None` when `lambda_sw = 0`).
+    /// When the node is far enough from the limit that no child can break it
+    /// ([`free_limit`]), the children's limit test is skipped (exactly).
+    #[inline(always)]
+    pub fn children(
+        &self,
+        free: Vector2<f64>,
+        step: &StepInputs,
+        switching: Option<&[f64; N_STATES]>,
+    ) -> Children {
+        let mut c = Children {
+            i_d: [0.0; N_STATES],
+            i_q: [0.0; N_STATES],
+            g: [0.0; N_STATES],
+        };
+        for j in 0..N_STATES {
+            c.i_d[j] = free.x + step.d[j];
+            c.i_q[j] = free.y + step.q[j];
+        }
+        let (r_d, r_q, i_max) = (self.reference.x, self.reference.y, self.i_max);
+        if self.inside(free.x, free.y) {
+            for j in 0..N_STATES {
+                c.g[j] = abs(r_d - c.i_d[j]) + abs(r_q - c.i_q[j]);
+            }
+        } else {
+            for j in 0..N_STATES {
+                let ok = (abs(c.i_d[j]) <= i_max) & (abs(c.i_q[j]) <= i_max);
+                let g = abs(r_d - c.i_d[j]) + abs(r_q - c.i_q[j]);
+                c.g[j] = if ok { g } else { f64::INFINITY };
+            }
+        }
+        if let Some(sw) = switching {
+            for (g, w) in c.g.iter_mut().zip(sw) {
+                *g += w;
+            }
+        }
+        c
+    }
+
+    /// For `N` nodes with free responses `(free_d[n], free_q[n])` at one horizon step,
+    /// the smallest stage cost among each node's eight children: `min_j g(free + u_j)`,
+    /// the same numbers as [`CostTerms::children`] followed by a minimum, computed with the
+    /// nodes side by side (lane n is node n) so that no minimum needs a horizontal
+    /// reduction. `switching[n][j]` is node n's switching term towards state j. With
+    /// `N <= 4` the working set fits in the sixteen SSE2 registers. `inside`: every node
+    /// passed [`CostTerms::all_inside`] (so the children need no limit test).
+    #[inline(always)]
+    pub fn min_child_costs<const N: usize>(
+        &self,
+        free_d: &[f64; N],
+        free_q: &[f64; N],
+        step: &StepInputs,
+        switching: Option<&[[f64; N_STATES]; N]>,
+        inside: bool,
+    ) -> [f64; N] {
+        let zero = [[0.0; N_STATES]; N];
+        match (inside, switching) {
+            (true, None) => self.min_lanes::<N, false, false>(free_d, free_q, step, &zero),
+            (false, None) => self.min_lanes::<N, true, false>(free_d, free_q, step, &zero),
+            (true, Some(sw)) => self.min_lanes::<N, false, true>(free_d, free_q, step, sw),
+            (false, Some(sw)) => self.min_lanes::<N, true, true>(free_d, free_q, step, sw),
+        }
+    }
+
+    /// The loop of [`CostTerms::min_child_costs`], compiled once per case: with or without
+    /// the limit test (`CHECK`) and the switching term (`SW`).
+    #[inline(always)]
+    fn min_lanes<const N: usize, const CHECK: bool, const SW: bool>(
+        &self,
+        free_d: &[f64; N],
+        free_q: &[f64; N],
+        step: &StepInputs,
+        switching: &[[f64; N_STATES]; N],
+    ) -> [f64; N] {
+        let (r_d, r_q, i_max) = (self.reference.x, self.reference.y, self.i_max);
+        let mut best = [f64::INFINITY; N];
+        for (j, (&u_d, &u_q)) in step.d.iter().zip(&step.q).enumerate() {
+            for n in 0..N {
+                let (i_d, i_q) = (free_d[n] + u_d, free_q[n] + u_q);
+                let e = abs(r_d - i_d) + abs(r_q - i_q);
+                let mut g = if !CHECK || (abs(i_d) <= i_max) & (abs(i_q) <= i_max) {
+                    e
+                } else {
+                    f64::INFINITY
+                };
+                if SW {
+                    g += switching[n][j];
+                }
+                best[n] = if g < best[n] { g } else { best[n] };
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::PredictionModel;
+    use crate::params::MotorParams;
+
+    /// A deterministic stream of numbers in [0, 1).
+    fn uniform(seed: &mut u64) -> f64 {
+        *seed ^= *seed << 13;
+        *seed ^= *seed >> 7;
+        *seed ^= *seed << 17;
+        (*seed >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn a_node_that_passes_the_free_limit_has_no_child_beyond_the_limit() {
+        // The claim that lets the search skip the children's limit test, tried where it is
+        // tight: free responses just inside the thresholds, every angle and state, motors
+        // and periods whose input terms are small or as large as the limit itself.
+        let mut seed = 0x2545_F491_4F6C_DD1D_u64;
+        let mut passed = 0;
+        for case in 0..2_000 {
+            let motor = MotorParams {
+                vdc: 24.0 + 700.0 * uniform(&mut seed),
+                ld: 1e-3 + 30e-3 * uniform(&mut seed),
+                lq: 1e-3 + 30e-3 * uniform(&mut seed),
+                i_max: 1.0 + 19.0 * uniform(&mut seed),
+                ..MotorParams::paper()
+            };
+            let ts = [10e-6, 30e-6, 100e-6, 1e-3][case % 4];
+            let model = PredictionModel::new(&motor, ts);
+            let limit = free_limit(motor.i_max, model.input_bound());
+            for _ in 0..50 {
+                let theta = 100.0 * (uniform(&mut seed) - 0.5);
+                let (s, c) = (libm::sin(theta), libm::cos(theta));
+                let w_e = 4000.0 * (uniform(&mut seed) - 0.5);
+                let (inputs, finite) = model.horizon_inputs::<4>(w_e, c, s, uniform(&mut seed));
+                assert!(finite);
+                // A free response at the threshold, or one ulp-scale step below it.
+                let shrink = 1.0 - 1e-15 * (uniform(&mut seed) * 4.0).floor();
+                let f = Vector2::new(
+                    limit.x * shrink * if uniform(&mut seed) < 0.5 { -1.0 } else { 1.0 },
+                    limit.y * shrink * if uniform(&mut seed) < 0.5 { -1.0 } else { 1.0 },
+                );
+                if !(abs(f.x) <= limit.x && abs(f.y) <= limit.y) {
+                    continue;
+                }
+                passed += 1;
+                for step in &inputs {
+                    for j in 0..N_STATES {
+                        assert!(
+                            abs(f.x + step.d[j]) <= motor.i_max,
+                            "case {case}: d, state {j}"
+                        );
+                        assert!(
+                            abs(f.y + step.q[j]) <= motor.i_max,
+                            "case {case}: q, state {j}"
+                        );
+                    }
+                }
+            }
+        }
+        assert!(passed > 10_000, "only {passed} nodes passed the test");
+    }
+
+    #[test]
+    fn the_fast_and_the_checked_loops_agree_where_both_apply() {
+        let motor = MotorParams::paper();
+        let model = PredictionModel::new(&motor, 30e-6);
+        let limit = free_limit(motor.i_max, model.input_bound());
+        let terms = CostTerms {
+            reference: Vector2::new(0.3, 4.0),
+            i_max: motor.i_max,
+            lambda_sw: 0.0,
+            free_limit: limit,
+        };
+        let (inputs, _) = model.horizon_inputs::<1>(400.0, 0.6, 0.8, 0.0);
+        let mut seed = 7_u64;
+        for _ in 0..1_000 {
+            let fd: [f64; 4] = core::array::from_fn(|_| limit.x * (2.0 * uniform(&mut seed) - 1.0));
+            let fq: [f64; 4] = core::array::from_fn(|_| limit.y * (2.0 * uniform(&mut seed) - 1.0));
+            assert!(terms.all_inside(&fd, &fq));
+            let fast = terms.min_child_costs(&fd, &fq, &inputs[0], None, true);
+            let checked = terms.min_child_costs(&fd, &fq, &inputs[0], None, false);
+            assert_eq!(fast.map(f64::to_bits), checked.map(f64::to_bits));
         }
     }
 }

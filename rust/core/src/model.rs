@@ -9,8 +9,8 @@
 //! term (one per state and horizon step). The order of every operation is fixed here and
 //! mirrored by `pmsm_fcs.reference`, so both agree bit for bit.
 
-use crate::math::sin_cos;
-use crate::params::{MotorParams, MAX_HORIZON};
+use crate::math::{sin_cos, sqrt};
+use crate::params::MotorParams;
 use crate::switching::{voltages_ab, N_STATES};
 use nalgebra::Vector2;
 
@@ -23,10 +23,13 @@ pub struct PredictionModel {
     lq_g: f64,
     ld_h: f64,
     psi_h: f64,
-    /// `(G u_a, G u_b)` of each state.
-    g_u: [Vector2<f64>; N_STATES],
-    /// `(H u_a, H u_b)` of each state.
-    h_u: [Vector2<f64>; N_STATES],
+    /// `G u_a`, `G u_b`, `H u_a`, `H u_b` of each state.
+    g_ua: [f64; N_STATES],
+    g_ub: [f64; N_STATES],
+    h_ua: [f64; N_STATES],
+    h_ub: [f64; N_STATES],
+    /// Upper bounds of `|G ud_j|` and `|H uq_j|` over all states and angles.
+    bound: Vector2<f64>,
 }
 
 /// The speed-dependent coefficients of eq. 4-5 at one electrical speed.
@@ -37,20 +40,25 @@ pub struct SpeedTerms {
     f_q: f64,
 }
 
-/// Input terms `(G ud, H uq)` of every state at every horizon step of one decision.
-pub type HorizonInputs = [[Vector2<f64>; N_STATES]; MAX_HORIZON];
+/// Input terms `(G ud, H uq)` of the eight states at one horizon step, one array per
+/// axis, so that the eight children of a node are computed lane by lane (SIMD).
+#[derive(Clone, Copy, Debug)]
+pub struct StepInputs {
+    /// `G ud` of each state.
+    pub d: [f64; N_STATES],
+    /// `H uq` of each state.
+    pub q: [f64; N_STATES],
+}
+
+/// Relative margin of [`PredictionModel::input_bound`] over the exact bound: it covers the
+/// rounding of the rotation (a few ulps) and of the bound itself.
+const BOUND_MARGIN: f64 = 1.0 / 1048576.0;
 
 impl PredictionModel {
     pub fn new(motor: &MotorParams, ts: f64) -> Self {
         let g = ts / motor.ld;
         let h = ts / motor.lq;
         let u = voltages_ab(motor.vdc);
-        let mut g_u = [Vector2::zeros(); N_STATES];
-        let mut h_u = [Vector2::zeros(); N_STATES];
-        for j in 0..N_STATES {
-            g_u[j] = Vector2::new(g * u[j].x, g * u[j].y);
-            h_u[j] = Vector2::new(h * u[j].x, h * u[j].y);
-        }
         Self {
             ts,
             a_d: 1.0 - motor.rs * g,
@@ -58,9 +66,26 @@ impl PredictionModel {
             lq_g: motor.lq * g,
             ld_h: motor.ld * h,
             psi_h: motor.psi_f * h,
-            g_u,
-            h_u,
+            bound: Vector2::new(
+                g * max_norm(&u) * (1.0 + BOUND_MARGIN),
+                h * max_norm(&u) * (1.0 + BOUND_MARGIN),
+            ),
+            g_ua: u.map(|v| g * v.x),
+            g_ub: u.map(|v| g * v.y),
+            h_ua: u.map(|v| h * v.x),
+            h_ub: u.map(|v| h * v.y),
         }
+    }
+
+    /// Upper bounds of `|G ud_j|` and `|H uq_j|` of every state at every angle whose
+    /// cosine and sine come from [`PredictionModel::horizon_inputs`] (finite inputs).
+    ///
+    /// `|fl(fl(a c) + fl(b s))| <= sqrt(a^2 + b^2) sqrt(c^2 + s^2) (1 + eps)^2`, and the
+    /// successive rotations keep `c^2 + s^2` within a few ulps of 1, so `G |u_j|` with a
+    /// relative margin of 2^-20 bounds every input term that the search adds.
+    #[inline(always)]
+    pub fn input_bound(&self) -> Vector2<f64> {
+        self.bound
     }
 
     /// The coefficients that depend on `w_e`, held constant over the horizon.
@@ -86,9 +111,10 @@ impl PredictionModel {
     /// cosine `c` and sine `s` (Park: `ud = ua c + ub s`, `uq = ub c - ua s`).
     #[inline(always)]
     pub fn input_term(&self, j: usize, c: f64, s: f64) -> Vector2<f64> {
-        let g = self.g_u[j];
-        let h = self.h_u[j];
-        Vector2::new(g.x * c + g.y * s, h.y * c - h.x * s)
+        Vector2::new(
+            self.g_ua[j] * c + self.g_ub[j] * s,
+            self.h_ub[j] * c - self.h_ua[j] * s,
+        )
     }
 
     /// Delay compensation (SPEC 3): `i(k+1)` from `i(k)` under the state `applied`, which
@@ -105,20 +131,20 @@ impl PredictionModel {
         self.free_response(s, i) + self.input_term(applied, cos_theta, sin_theta)
     }
 
-    /// Input terms for steps n = 1..=horizon. Step n is rotated with
+    /// Input terms for steps n = 1..=H. Step n is rotated with
     /// `theta_e + (n + angle_offset) w_e Ts`; step 1 is reached from `theta_e` by one
     /// rotation of `(1 + angle_offset) w_e Ts` and each later step by one of `w_e Ts`, so
     /// a decision costs two or three sine-cosine pairs whatever the horizon.
+    ///
+    /// Also returns whether the terms are finite (they are not when `w_e Ts` overflows).
     #[inline(always)]
-    pub fn horizon_inputs(
+    pub fn horizon_inputs<const H: usize>(
         &self,
-        horizon: usize,
         w_e: f64,
         cos_theta: f64,
         sin_theta: f64,
         angle_offset: f64,
-        out: &mut HorizonInputs,
-    ) {
+    ) -> ([StepInputs; H], bool) {
         let delta = w_e * self.ts;
         let (sd, cd) = sin_cos(delta);
         let (s1, c1) = if angle_offset == 0.0 {
@@ -126,17 +152,32 @@ impl PredictionModel {
         } else {
             sin_cos((1.0 + angle_offset) * delta)
         };
+        // Sines and cosines are within [-1, 1] or NaN, so the sum is finite unless one is NaN.
+        let finite = (sd + cd + s1 + c1).is_finite();
         let mut c = cos_theta * c1 - sin_theta * s1;
         let mut s = sin_theta * c1 + cos_theta * s1;
-        for (n, level) in out.iter_mut().enumerate().take(horizon) {
+        let mut out = [StepInputs {
+            d: [0.0; N_STATES],
+            q: [0.0; N_STATES],
+        }; H];
+        for (n, step) in out.iter_mut().enumerate() {
             if n > 0 {
                 let c_next = c * cd - s * sd;
                 s = s * cd + c * sd;
                 c = c_next;
             }
-            for (j, term) in level.iter_mut().enumerate() {
-                *term = self.input_term(j, c, s);
+            for j in 0..N_STATES {
+                step.d[j] = self.g_ua[j] * c + self.g_ub[j] * s;
+                step.q[j] = self.h_ub[j] * c - self.h_ua[j] * s;
             }
         }
+        (out, finite)
     }
+}
+
+/// `max_j |u_j|` of the state voltages.
+fn max_norm(u: &[Vector2<f64>; N_STATES]) -> f64 {
+    u.iter()
+        .map(|v| sqrt(v.x * v.x + v.y * v.y))
+        .fold(0.0, f64::max)
 }

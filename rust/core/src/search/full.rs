@@ -1,48 +1,93 @@
 //! Conventional N-step enumeration (paper eq. 10-13): all 8^N sequences, the cost summed
 //! over the horizon, the first state of the best sequence applied.
+//!
+//! The tree is walked level by level with the sums formed as eq. 12 writes them,
+//! `((g1 + g2) + g3) + ...`. The last level is evaluated eight nodes at a time
+//! ([`Tree::min_child_costs_8`]): for the eight children of one node, the smallest stage
+//! cost among each one's own eight children. A node's best continuation at the last step,
+//! `min_k (s + g_k)`, is computed as `s + min_k g_k`: the same number, because rounding is
+//! monotone, so the smallest `g_k` gives the smallest sum.
 
-use super::{best_index, finish, Child, Counts, Decision, Tree};
+use super::{finish, first_in_order, min8, Children, Counts, Decision, Tree};
 use crate::switching::N_STATES;
 use nalgebra::Vector2;
 
-/// The smallest summed cost over the continuations of a node whose sum so far is `acc`.
-fn best_continuation(
-    tree: &Tree<'_>,
-    i: Vector2<f64>,
-    state: usize,
-    acc: f64,
-    level: usize,
-    horizon: usize,
+/// The eight states, as the parents of the eight children of one node.
+const STATES: [usize; N_STATES] = [0, 1, 2, 3, 4, 5, 6, 7];
+
+/// For the eight children `nodes` of one node, at horizon step H - 1, with the sums
+/// `acc[j]` from step 1 down to child j: the smallest total over each child's eight
+/// continuations to step H.
+#[inline(always)]
+fn last_step<const H: usize>(
+    tree: &Tree<'_, H>,
+    nodes: &Children,
+    acc: &[f64; N_STATES],
     counts: &mut Counts,
-) -> f64 {
-    let children = tree.expand(i, state, level, counts);
-    let mut best = f64::INFINITY;
-    for (j, c) in children.iter().enumerate() {
-        let sum = acc + c.g;
-        let v = if level == horizon {
-            sum
-        } else {
-            best_continuation(tree, c.i, j, sum, level + 1, horizon, counts)
-        };
-        if v < best {
-            best = v;
-        }
-    }
-    best
+) -> [f64; N_STATES] {
+    let m = tree.min_child_costs_8(&nodes.i_d, &nodes.i_q, &STATES, H, counts);
+    core::array::from_fn(|j| acc[j] + m[j])
 }
 
-pub fn decide_full(tree: &Tree<'_>, i1: Vector2<f64>, applied: usize, horizon: usize) -> Decision {
+/// The children of child `j` of `nodes` at horizon step `level`, with their sums.
+#[inline(always)]
+fn expand_child<const H: usize>(
+    tree: &Tree<'_, H>,
+    nodes: &Children,
+    acc: &[f64; N_STATES],
+    j: usize,
+    level: usize,
+    counts: &mut Counts,
+) -> (Children, [f64; N_STATES]) {
+    let i = Vector2::new(nodes.i_d[j], nodes.i_q[j]);
+    let children = tree.expand(i, j, level, counts);
+    let sums = core::array::from_fn(|k| acc[j] + children.g[k]);
+    (children, sums)
+}
+
+/// For the eight children of the root (step 1) with their costs: the smallest total
+/// over each one's continuations to step H (H = 2, 3 or 4: explicit loops, no recursion).
+#[inline(always)]
+fn values<const H: usize>(
+    tree: &Tree<'_, H>,
+    level1: &Children,
+    counts: &mut Counts,
+) -> [f64; N_STATES] {
+    let acc1 = &level1.g;
+    if H == 2 {
+        return last_step(tree, level1, acc1, counts);
+    }
+    let mut out = [0.0; N_STATES];
+    for (j, v) in out.iter_mut().enumerate() {
+        let (level2, acc2) = expand_child(tree, level1, acc1, j, 2, counts);
+        *v = if H == 3 {
+            min8(&last_step(tree, &level2, &acc2, counts))
+        } else {
+            let mut best = [0.0; N_STATES];
+            for (k, b) in best.iter_mut().enumerate() {
+                let (level3, acc3) = expand_child(tree, &level2, &acc2, k, 3, counts);
+                *b = min8(&last_step(tree, &level3, &acc3, counts));
+            }
+            min8(&best)
+        };
+    }
+    out
+}
+
+/// The decision of the full enumeration at horizon H (1 to 4).
+pub fn decide_full<const H: usize>(
+    tree: &Tree<'_, H>,
+    i1: Vector2<f64>,
+    applied: usize,
+) -> Decision {
     let mut counts = Counts::default();
     let level1 = tree.expand(i1, applied, 1, &mut counts);
     // A first-level candidate's cost is the minimum over its continuations (SPEC 4).
-    let mut value = [0.0; N_STATES];
-    for (j, c) in level1.iter().enumerate() {
-        value[j] = if horizon == 1 {
-            c.g
-        } else {
-            best_continuation(tree, c.i, j, c.g, 2, horizon, &mut counts)
-        };
-    }
-    let best = best_index(&level1, |j, _: &Child| value[j], |_| false);
-    finish(&level1, best, value[best], counts, horizon)
+    let value = if H > 1 {
+        values(tree, &level1, &mut counts)
+    } else {
+        level1.g
+    };
+    let best = first_in_order(&value, applied, 0);
+    finish(&level1, applied, best, value[best], counts, H)
 }

@@ -11,20 +11,13 @@ pub use full::decide_full;
 pub use im::decide_im;
 pub use single::decide_single;
 
-use crate::cost::CostTerms;
-use crate::model::{HorizonInputs, PredictionModel, SpeedTerms};
-use crate::params::MAX_HORIZON;
-use crate::switching::{transitions, N_STATES};
-use nalgebra::Vector2;
+pub use crate::cost::Children;
 
-/// One evaluated candidate: its predicted current, stage cost and leg transitions from
-/// its parent's state.
-#[derive(Clone, Copy, Debug)]
-pub struct Child {
-    pub i: Vector2<f64>,
-    pub g: f64,
-    pub transitions: u32,
-}
+use crate::cost::CostTerms;
+use crate::model::{PredictionModel, SpeedTerms, StepInputs};
+use crate::params::MAX_HORIZON;
+use crate::switching::{is_zero_vector, N_STATES, TRANSITIONS};
+use nalgebra::Vector2;
 
 /// The outcome of one decision (SPEC 5).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,22 +47,24 @@ impl Decision {
     }
 }
 
-/// Everything fixed during one decision: the model at the measured speed, the input
-/// terms of each horizon step, and the cost terms.
-pub struct Tree<'a> {
+/// Everything fixed during one decision of horizon `H`: the model at the measured speed,
+/// the input terms of each horizon step, and the cost terms.
+pub struct Tree<'a, const H: usize> {
     pub model: &'a PredictionModel,
     pub speed: SpeedTerms,
-    pub inputs: &'a HorizonInputs,
+    pub inputs: [StepInputs; H],
     pub cost: CostTerms,
+    /// `lambda_sw * transitions(parent, j)` by parent and child; `None` when `lambda_sw = 0`.
+    pub switching: Option<&'a [[f64; N_STATES]; N_STATES]>,
 }
 
 /// Evaluation counts per level, incremented by the code that evaluates.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Counts(pub [u32; MAX_HORIZON]);
 
-impl Tree<'_> {
+impl<const H: usize> Tree<'_, H> {
     /// Predicts and costs the eight children of the node with current `i` and state
-    /// `parent`, placed at horizon step `level` (1-based).
+    /// `parent`, placed at horizon step `level` (1-based), and counts the eight evaluations.
     #[inline(always)]
     pub fn expand(
         &self,
@@ -77,26 +72,133 @@ impl Tree<'_> {
         parent: usize,
         level: usize,
         counts: &mut Counts,
-    ) -> [Child; N_STATES] {
+    ) -> Children {
         let free = self.model.free_response(&self.speed, i);
-        let inputs = &self.inputs[level - 1];
-        let mut out = [Child {
-            i: free,
-            g: 0.0,
-            transitions: 0,
-        }; N_STATES];
-        for (j, child) in out.iter_mut().enumerate() {
-            let n = transitions(parent, j);
-            let i_next = free + inputs[j];
-            *child = Child {
-                i: i_next,
-                g: self.cost.stage(i_next, n),
-                transitions: n,
-            };
-            counts.0[level - 1] += 1;
+        let children = self.cost.children(
+            free,
+            &self.inputs[level - 1],
+            self.switching.map(|table| &table[parent]),
+        );
+        counts.0[level - 1] += N_STATES as u32;
+        children
+    }
+
+    /// The free responses of `N` nodes with currents `(i_d[n], i_q[n])`, lane by lane.
+    #[inline(always)]
+    fn free_lanes<const N: usize>(&self, i_d: &[f64; N], i_q: &[f64; N]) -> ([f64; N], [f64; N]) {
+        let mut free_d = [0.0; N];
+        let mut free_q = [0.0; N];
+        for n in 0..N {
+            let f = self
+                .model
+                .free_response(&self.speed, Vector2::new(i_d[n], i_q[n]));
+            free_d[n] = f.x;
+            free_q[n] = f.y;
+        }
+        (free_d, free_q)
+    }
+
+    /// The switching terms of `N` nodes in states `parents[n]`, when `lambda_sw != 0`.
+    #[inline(always)]
+    fn switching_lanes<const N: usize>(
+        &self,
+        parents: &[usize; N],
+    ) -> Option<[[f64; N_STATES]; N]> {
+        self.switching
+            .map(|table| core::array::from_fn(|n| table[parents[n]]))
+    }
+
+    /// For `N` nodes at horizon step `level - 1` (currents `i_d[n]`, `i_q[n]`, states
+    /// `parents[n]`), the smallest stage cost among each node's eight children at step
+    /// `level`, the last one (their currents are not needed); counts `8 N` evaluations.
+    #[inline(always)]
+    pub fn min_child_costs<const N: usize>(
+        &self,
+        i_d: &[f64; N],
+        i_q: &[f64; N],
+        parents: &[usize; N],
+        level: usize,
+        counts: &mut Counts,
+    ) -> [f64; N] {
+        let (free_d, free_q) = self.free_lanes(i_d, i_q);
+        let inside = self.cost.all_inside(&free_d, &free_q);
+        counts.0[level - 1] += (N * N_STATES) as u32;
+        self.cost.min_child_costs(
+            &free_d,
+            &free_q,
+            &self.inputs[level - 1],
+            self.switching_lanes(parents).as_ref(),
+            inside,
+        )
+    }
+
+    /// [`Tree::min_child_costs`] of eight nodes: one limit test for all, then the minima in
+    /// two groups of four (so that each group's working set stays in registers).
+    #[inline(always)]
+    pub fn min_child_costs_8(
+        &self,
+        i_d: &[f64; N_STATES],
+        i_q: &[f64; N_STATES],
+        parents: &[usize; N_STATES],
+        level: usize,
+        counts: &mut Counts,
+    ) -> [f64; N_STATES] {
+        let (free_d, free_q) = self.free_lanes(i_d, i_q);
+        let inside = self.cost.all_inside(&free_d, &free_q);
+        counts.0[level - 1] += (N_STATES * N_STATES) as u32;
+        let step = &self.inputs[level - 1];
+        let half =
+            |a: &[f64; N_STATES], h: usize| -> [f64; 4] { core::array::from_fn(|n| a[4 * h + n]) };
+        let mut out = [0.0; N_STATES];
+        for h in 0..2 {
+            let parents_h: [usize; 4] = core::array::from_fn(|n| parents[4 * h + n]);
+            let m = self.cost.min_child_costs(
+                &half(&free_d, h),
+                &half(&free_q, h),
+                step,
+                self.switching_lanes(&parents_h).as_ref(),
+                inside,
+            );
+            out[4 * h..4 * h + 4].copy_from_slice(&m);
         }
         out
     }
+
+    /// The smallest stage cost among the eight children of a node (a last-level node,
+    /// whose children's currents are not needed).
+    #[inline(always)]
+    pub fn min_child_cost(
+        &self,
+        i: Vector2<f64>,
+        parent: usize,
+        level: usize,
+        counts: &mut Counts,
+    ) -> f64 {
+        min8(&self.expand(i, parent, level, counts).g)
+    }
+}
+
+/// The smaller of two costs (costs are never NaN).
+#[inline(always)]
+pub fn min(a: f64, b: f64) -> f64 {
+    if b < a {
+        b
+    } else {
+        a
+    }
+}
+
+/// The smallest of eight costs, reduced as a tree (short dependency chains, SIMD).
+#[inline(always)]
+pub fn min8(g: &[f64; N_STATES]) -> f64 {
+    let a = [
+        min(g[0], g[4]),
+        min(g[1], g[5]),
+        min(g[2], g[6]),
+        min(g[3], g[7]),
+    ];
+    let b = [min(a[0], a[2]), min(a[1], a[3])];
+    min(b[0], b[1])
 }
 
 /// The candidate order of SPEC 4: lower cost, then fewer leg transitions from the
@@ -106,49 +208,84 @@ pub fn precedes(a: (f64, u32, usize), b: (f64, u32, usize)) -> bool {
     a.0 < b.0 || (a.0 == b.0 && (a.1 < b.1 || (a.1 == b.1 && a.2 < b.2)))
 }
 
-/// The index of the first of `children` in the order of SPEC 4, ranked by `key`,
-/// skipping the indices for which `skip` holds.
-#[inline(always)]
-pub fn best_index(
-    children: &[Child; N_STATES],
-    key: impl Fn(usize, &Child) -> f64,
-    skip: impl Fn(usize) -> bool,
-) -> usize {
-    let mut best = usize::MAX;
-    let mut best_key = (f64::INFINITY, u32::MAX, usize::MAX);
-    for (j, c) in children.iter().enumerate() {
-        if skip(j) {
-            continue;
+/// `FIRST[parent][mask]`: the state in `mask` (bit j = state j) with the fewest leg
+/// transitions from `parent`, the lower index on a tie; 0 for an empty mask.
+const FIRST: [[u8; 256]; N_STATES] = first_table();
+
+const fn first_table() -> [[u8; 256]; N_STATES] {
+    let mut t = [[0u8; 256]; N_STATES];
+    let mut parent = 0;
+    while parent < N_STATES {
+        let mut mask = 1;
+        while mask < 256 {
+            let mut best = N_STATES;
+            let mut j = 0;
+            while j < N_STATES {
+                if (mask >> j) & 1 == 1
+                    && (best == N_STATES || TRANSITIONS[parent][j] < TRANSITIONS[parent][best])
+                {
+                    best = j;
+                }
+                j += 1;
+            }
+            t[parent][mask] = best as u8;
+            mask += 1;
         }
-        let k = (key(j, c), c.transitions, j);
-        if best == usize::MAX || precedes(k, best_key) {
-            best = j;
-            best_key = k;
-        }
+        parent += 1;
     }
-    best
+    t
+}
+
+/// The first of the eight candidates in the order of SPEC 4 ([`precedes`]), ranked by
+/// `key` and the leg transitions from `parent`, among those whose bit in `skip` is clear.
+///
+/// Without branches: the smallest open key `m`, the mask of the open candidates whose key
+/// equals `m`, and the table [`FIRST`] for the fewest transitions, then the lower index.
+/// That is the minimum of the (total) order of [`precedes`] because no key is NaN. At
+/// least one bit of `skip` must be clear.
+#[inline(always)]
+pub fn first_in_order(key: &[f64; N_STATES], parent: usize, skip: u8) -> usize {
+    let mut open_key = [0.0; N_STATES];
+    for (j, o) in open_key.iter_mut().enumerate() {
+        *o = if (skip >> j) & 1 == 0 {
+            key[j]
+        } else {
+            f64::INFINITY
+        };
+    }
+    let m = min8(&open_key);
+    let mut mask = 0u8;
+    for (j, &k) in key.iter().enumerate() {
+        mask |= ((k == m) as u8) << j;
+    }
+    FIRST[parent][(mask & !skip) as usize] as usize
+}
+
+/// The states applying the same voltage as `j` (itself, or both zero vectors), as a mask.
+#[inline(always)]
+pub fn same_voltage_mask(j: usize) -> u8 {
+    if is_zero_vector(j) {
+        0b1000_0001
+    } else {
+        1 << j
+    }
 }
 
 /// The limit fallback (SPEC 4): the level-1 state with the smallest predicted
 /// `id^2 + iq^2`, ties by the usual order. A NaN norm ranks as `+inf`.
-pub fn fallback(level1: &[Child; N_STATES]) -> usize {
-    best_index(
-        level1,
-        |_, c| {
-            let n = c.i.x * c.i.x + c.i.y * c.i.y;
-            if n.is_nan() {
-                f64::INFINITY
-            } else {
-                n
-            }
-        },
-        |_| false,
-    )
+pub fn fallback(level1: &Children, applied: usize) -> usize {
+    let mut norm = [0.0; N_STATES];
+    for (j, n) in norm.iter_mut().enumerate() {
+        let x = level1.i_d[j] * level1.i_d[j] + level1.i_q[j] * level1.i_q[j];
+        *n = if x.is_nan() { f64::INFINITY } else { x };
+    }
+    first_in_order(&norm, applied, 0)
 }
 
 /// Builds the decision, applying the limit fallback when the best objective is `+inf`.
 pub fn finish(
-    level1: &[Child; N_STATES],
+    level1: &Children,
+    applied: usize,
     state: usize,
     cost: f64,
     counts: Counts,
@@ -156,7 +293,11 @@ pub fn finish(
 ) -> Decision {
     let limited = cost == f64::INFINITY;
     Decision {
-        state: if limited { fallback(level1) } else { state } as u8,
+        state: if limited {
+            fallback(level1, applied)
+        } else {
+            state
+        } as u8,
         cost,
         evaluations: counts.0,
         horizon: horizon as u8,
