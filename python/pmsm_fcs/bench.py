@@ -1,0 +1,502 @@
+"""``pmsm-fcs bench``: how long one decision takes, measured, against the control period.
+
+Example::
+
+    pmsm-fcs bench                        # all strategies, a table
+    pmsm-fcs bench --strategies im-2 full-3 --budget-us 50 --json bench.json
+    pmsm-fcs bench --quick                # seconds, fewer decisions
+
+For each strategy (``single``, ``full-2``, ``full-3``, ``full-4``, ``im-2``, ``im-3`` by
+default) it measures, on the same recorded measurements:
+
+- **in-core**: ``Controller::decide`` of the Rust core, timed inside Rust over at least
+  1,000,000 decisions after a warm-up (``pmsm_fcs._core._time_decisions``). Each decision
+  sits between two reads of the monotonic clock (``std::time::Instant``); the clock's own
+  cost (the median of 200,000 back-to-back pairs) is measured, reported and subtracted from
+  every latency (the raw figures are in the JSON). The batch mean is the time of the same
+  number of decisions back to back divided by their number, with no per-call clock.
+- **Python call**: ``ctrl.decide(...)`` from Python, each call between two
+  ``time.perf_counter_ns()`` reads (their overhead measured and subtracted the same way),
+  and a batch mean; ``+call`` is the Python batch mean minus the in-core batch mean. A
+  call that converts the same seven arguments and does nothing (``_null_decide``) is timed
+  alongside: the floor of any call into the module.
+- **reference**: the pure-Python :class:`pmsm_fcs.reference.Controller` (fewer calls, capped
+  in time), and the speed-up of the core and of the Python call against it.
+- **evaluations** per level, summed from the ``evaluations`` of the timed decisions.
+- **margin** ``budget / p99.9`` of the in-core latency, and a verdict: ``fits`` when the
+  margin is at least 2 (the current loop is not alone in a period: sampling, the speed loop,
+  PWM update and communication need the rest), ``tight`` from 1 to 2, ``too slow`` below 1.
+
+The measurements come from one closed-loop run (:func:`record_states`): the paper's drive
+with the IM-2 controller and the PI speed loop, started from rest to 1000 rpm (the current
+at its limit for about 90 ms), a 5 N m load step at 0.2 s and its removal at 0.3 s. Every
+strategy sees these same ``(i_d, i_q, theta_e, w_e, i_d*, i_q*, u(k))``, cycled.
+
+The numbers are this machine's, under its present load: the table's header names the CPU,
+the cores, the build profile and SIMD features of the loaded module, the version and the
+commit. Nothing here asserts a speed; targets belong to the benchmarks' readers.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable, Optional
+
+import numpy as np
+
+from . import _core, reference
+from .errors import ParameterError
+
+#: The strategies measured by default, as ``name-horizon`` specs.
+DEFAULT_STRATEGIES = ("single", "full-2", "full-3", "full-4", "im-2", "im-3")
+#: Decisions timed in-core (the issue's minimum) and in quick mode.
+DECISIONS = 1_000_000
+QUICK_DECISIONS = 20_000
+#: Python calls timed per strategy; the reference's calls and its time cap [s].
+PYTHON_CALLS = 200_000
+QUICK_PYTHON_CALLS = 5_000
+REFERENCE_CALLS = 20_000
+QUICK_REFERENCE_CALLS = 200
+REFERENCE_SECONDS = 2.0
+QUICK_REFERENCE_SECONDS = 0.15
+#: Margins (budget / p99.9) from which a strategy "fits", or is "tight".
+FITS_MARGIN = 2.0
+TIGHT_MARGIN = 1.0
+#: Clock pairs sampled in Python to measure ``perf_counter_ns``'s overhead.
+PY_CLOCK_SAMPLES = 20_000
+#: The compiled module's private timing helpers (``rust/python/src/timing.rs``), which the
+#: public stub ``_core.pyi`` does not describe.
+_timing: Any = _core
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One strategy to measure: ``strategy`` and ``horizon`` as the controllers take them."""
+
+    strategy: str
+    horizon: int
+
+    @property
+    def name(self) -> str:
+        return "single" if self.strategy == "single" else f"{self.strategy}-{self.horizon}"
+
+
+def parse_spec(text: str) -> Spec:
+    """``"single"``, ``"full-3"``, ``"im-2"`` (or ``"full"``, ``"im"``: horizon 2)."""
+    name, _, horizon = text.strip().lower().partition("-")
+    if name not in reference.HORIZONS:
+        raise ParameterError(
+            f"strategy {text!r} is not allowed: expected single, full-N (N = 1 to 4) or "
+            "im-N (N = 2 to 4)"
+        )
+    lo, hi = reference.HORIZONS[name]
+    if not horizon:
+        return Spec(name, reference.DEFAULT_HORIZON[name])
+    if not horizon.isdigit() or not lo <= int(horizon) <= hi:
+        raise ParameterError(
+            f"strategy {text!r} is not allowed: the horizon of {name!r} must be {lo} to {hi}"
+        )
+    return Spec(name, int(horizon))
+
+
+# -- the measurements -------------------------------------------------------------------
+STATE_FIELDS = ("i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref", "applied")
+
+
+def record_states() -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """The controller inputs of every period of one closed-loop run, and its description.
+
+    Returns the seven arrays ``decide`` takes (``applied`` is ``u(k)``, the state the
+    inverter holds during the period: the decision of ``k - 1``) and a JSON-able summary.
+    """
+    from .simulation import SimConfig, Steps, rpm_to_rad_s, run
+
+    motor = _core.MotorParams.paper()
+    config = SimConfig(
+        motor=motor,
+        strategy="im",
+        horizon=2,
+        speed_loop="pi",
+        w_ref=rpm_to_rad_s(1000.0),
+        t_load=Steps(0.0, ((0.2, 5.0), (0.3, 0.0))),
+        t_end=0.4,
+    )
+    r = run(config)
+    # Without measurement noise the controller saw the true state: these are its inputs.
+    states = {
+        "i_d": r.i_d,
+        "i_q": r.i_q,
+        "theta_e": r.theta_e,
+        "w_e": motor.p * r.w_m,
+        "i_d_ref": r.i_d_ref,
+        "i_q_ref": r.i_q_ref,
+    }
+    states = {k: np.ascontiguousarray(v, dtype=np.float64) for k, v in states.items()}
+    states["applied"] = np.ascontiguousarray(r.state, dtype=np.uint8)
+    saturated = float(np.mean(np.abs(r.i_q_ref) >= motor.i_max))
+    about = {
+        "source": "pmsm_fcs.simulation.run",
+        "scenario": "paper motor, IM-2 + PI speed loop, 0 -> 1000 rpm from rest, load "
+        "0 -> 5 N m at 0.2 s -> 0 at 0.3 s, 0.4 s at ts = 30 us",
+        "count": int(len(r.t)),
+        "saturated_fraction": saturated,
+    }
+    return states, about
+
+
+def stats(ns: np.ndarray, offset: float = 0.0) -> dict[str, float]:
+    """Mean, p50, p99, p99.9 and max of latencies [ns] minus ``offset`` (floored at 0)."""
+    x = np.maximum(np.asarray(ns, dtype=np.float64) - offset, 0.0)
+    p50, p99, p999 = np.percentile(x, [50.0, 99.0, 99.9])
+    return {
+        "mean_ns": float(x.mean()),
+        "p50_ns": float(p50),
+        "p99_ns": float(p99),
+        "p99_9_ns": float(p999),
+        "max_ns": float(x.max()),
+    }
+
+
+def time_core(ctrl: Any, states: dict[str, np.ndarray], decisions: int) -> dict[str, Any]:
+    """In-core latency of ``ctrl`` (a compiled controller), timed inside Rust."""
+    warmup = max(1_000, decisions // 10)
+    raw = _timing._time_decisions(ctrl, *(states[k] for k in STATE_FIELDS), decisions, warmup)
+    clock = np.asarray(raw["clock_ns"], dtype=np.float64)
+    overhead = float(np.median(clock))
+    n = int(raw["decisions"])
+    chunks = np.asarray(raw["chunk_ns"], dtype=np.float64) / (n / len(raw["chunk_ns"]))
+    levels = np.asarray(raw["evaluations"], dtype=np.float64) / n
+    return {
+        "decisions": n,
+        "warmup": int(raw["warmup"]),
+        **stats(raw["per_call_ns"], overhead),
+        "raw": stats(raw["per_call_ns"]),
+        "batch_mean_ns": raw["batch_ns"] / n,
+        "batch_chunk_mean_ns": {"min": float(chunks.min()), "max": float(chunks.max())},
+        "clock_overhead_ns": overhead,
+        "evaluations": {
+            "per_level_mean": [float(v) for v in levels],
+            "per_level_min": [int(v) for v in raw["evaluations_min"]],
+            "per_level_max": [int(v) for v in raw["evaluations_max"]],
+            "total_mean": float(levels.sum()),
+            "limited": int(raw["limited"]),
+            "fault": int(raw["fault"]),
+        },
+    }
+
+
+def python_clock_overhead() -> float:
+    """Median of back-to-back ``time.perf_counter_ns()`` pairs [ns]."""
+    pc = time.perf_counter_ns
+    pairs = []
+    for _ in range(PY_CLOCK_SAMPLES):
+        t0 = pc()
+        t1 = pc()
+        pairs.append(t1 - t0)
+    return float(np.median(pairs))
+
+
+def time_calls(
+    fn: Callable[..., Any],
+    args: Sequence[tuple],
+    calls: int,
+    overhead: float,
+    seconds: Optional[float] = None,
+    batch: bool = True,
+) -> dict[str, Any]:
+    """Per-call latency of ``fn(*a)`` over ``args`` (cycled), then (``batch``) the same
+    calls again without per-call clock reads. With ``seconds``, stop early once that much
+    time has gone by (the pure-Python reference at large horizons)."""
+    pc = time.perf_counter_ns
+    m = len(args)
+    lat = []
+    deadline = None if seconds is None else pc() + int(seconds * 1e9)
+    for k in range(calls):
+        a = args[k % m]
+        t0 = pc()
+        fn(*a)
+        t1 = pc()
+        lat.append(t1 - t0)
+        if deadline is not None and t1 > deadline and k >= 20:
+            break
+    n = len(lat)
+    batch_mean: Optional[float] = None
+    if batch:
+        todo = [args[k % m] for k in range(n)]
+        t0 = pc()
+        for a in todo:
+            fn(*a)
+        batch_mean = (pc() - t0) / n
+    return {
+        "calls": n,
+        **stats(np.asarray(lat), overhead),
+        "raw": stats(np.asarray(lat)),
+        "batch_mean_ns": batch_mean,
+        "clock_overhead_ns": overhead,
+    }
+
+
+def verdict(margin: float) -> str:
+    """The plain verdict for a margin ``budget / p99.9`` (see the module docstring)."""
+    if margin >= FITS_MARGIN:
+        return "fits"
+    if margin >= TIGHT_MARGIN:
+        return "tight"
+    return "too slow"
+
+
+def measure(spec: Spec, states: dict[str, np.ndarray], args: list[tuple], budget_ns: float,
+            decisions: int, python_calls: int, reference_calls: int, reference_seconds: float,
+            py_overhead: float) -> dict[str, Any]:  # fmt: skip
+    """Everything the bench reports for one strategy."""
+    ts, strategy, horizon = 30e-6, spec.strategy, spec.horizon
+    ctrl = _core.Controller(_core.MotorParams.paper(), ts=ts, strategy=strategy, horizon=horizon)
+    core = time_core(ctrl, states, decisions)
+    py = time_calls(ctrl.decide, args, python_calls, py_overhead)
+    py["added_ns"] = py["batch_mean_ns"] - core["batch_mean_ns"]
+    ref_ctrl = reference.Controller(
+        reference.MotorParams.paper(), ts=ts, strategy=strategy, horizon=horizon
+    )
+    ref = time_calls(ref_ctrl.decide, args, reference_calls, py_overhead, reference_seconds,
+                     batch=False)  # fmt: skip
+    margin = budget_ns / core["p99_9_ns"] if core["p99_9_ns"] > 0 else float("inf")
+    return {
+        "name": spec.name,
+        "strategy": spec.strategy,
+        "horizon": spec.horizon,
+        "core": core,
+        "python": py,
+        "reference": ref,
+        "speedup": {
+            "core_vs_reference": ref["mean_ns"] / core["batch_mean_ns"],
+            "python_vs_reference": ref["mean_ns"] / py["mean_ns"] if py["mean_ns"] else None,
+        },
+        "budget": {
+            "budget_ns": budget_ns,
+            "margin": margin,
+            "verdict": verdict(margin),
+            "max_exceeds_budget": core["max_ns"] > budget_ns,
+        },
+    }
+
+
+# -- the header -------------------------------------------------------------------------
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo`` on Linux, else ``platform``)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.lower().startswith(("model name", "hardware", "processor\t: arm")):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown"
+
+
+def git_commit() -> Optional[str]:
+    """The commit of the source checkout this package runs from, or None (a wheel)."""
+    root = Path(__file__).resolve().parents[2]
+    if not (root / "rust" / "core" / "Cargo.toml").is_file() or not (root / ".git").exists():
+        return None
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, timeout=5, check=True)  # fmt: skip
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "-uno"],
+                               capture_output=True, text=True, timeout=5, check=True)  # fmt: skip
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return head.stdout.strip() + ("-dirty" if dirty.stdout.strip() else "")
+
+
+def header() -> dict[str, Any]:
+    """Where and with what the numbers were measured."""
+    build = dict(_timing._build_info())
+    usable: Optional[int]
+    try:
+        usable = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        usable = os.cpu_count()
+    return {
+        "cpu": cpu_model(),
+        "cores": os.cpu_count(),
+        "cores_usable": usable,
+        "build_profile": build["profile"],
+        "target_arch": build["target_arch"],
+        "target_features": list(build["target_features"]),
+        "version": _core.__version__,
+        "commit": git_commit(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "platform": platform.platform(),
+        "load_average": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+    }
+
+
+# -- the run ----------------------------------------------------------------------------
+def run_bench(
+    specs: Sequence[Spec],
+    budget_us: float = 30.0,
+    decisions: Optional[int] = None,
+    quick: bool = False,
+    progress: Optional[Callable[[str], None]] = None,
+) -> dict[str, Any]:
+    """Measure every strategy in ``specs``; the document that ``--json`` writes."""
+    if not (isinstance(budget_us, (int, float)) and budget_us > 0 and budget_us < 1e12):
+        raise ParameterError(f"budget_us = {budget_us!r} is not allowed: expected a number > 0")
+    if decisions is None:
+        decisions = QUICK_DECISIONS if quick else DECISIONS
+    if isinstance(decisions, bool) or not isinstance(decisions, int) or decisions < 1:
+        raise ParameterError(f"decisions = {decisions!r} is not allowed: expected an integer >= 1")
+    python_calls = QUICK_PYTHON_CALLS if quick else PYTHON_CALLS
+    reference_calls = QUICK_REFERENCE_CALLS if quick else REFERENCE_CALLS
+    reference_seconds = QUICK_REFERENCE_SECONDS if quick else REFERENCE_SECONDS
+    say = progress or (lambda _msg: None)
+    say("recording the states from a closed-loop run")
+    states, about = record_states()
+    args = list(zip(*(states[k].tolist() for k in STATE_FIELDS)))
+    py_overhead = python_clock_overhead()
+    say("timing the bare call into the module")
+    null = time_calls(_timing._null_decide, args, python_calls, py_overhead)
+    results = []
+    for spec in specs:
+        say(f"timing {spec.name}")
+        results.append(measure(spec, states, args, budget_us * 1e3, decisions, python_calls,
+                               reference_calls, reference_seconds, py_overhead))  # fmt: skip
+    return {
+        "schema": "pmsm-fcs-bench/1",
+        "header": header(),
+        "settings": {
+            "budget_us": float(budget_us),
+            "decisions": decisions,
+            "python_calls": python_calls,
+            "reference_calls": reference_calls,
+            "reference_seconds": reference_seconds,
+            "quick": quick,
+            "clock_core": "std::time::Instant (CLOCK_MONOTONIC), median pair overhead "
+            "subtracted from each latency",
+            "clock_python": "time.perf_counter_ns, median pair overhead subtracted",
+            "percentiles": "numpy.percentile, linear interpolation",
+            "verdict": f"fits: margin >= {FITS_MARGIN}; tight: >= {TIGHT_MARGIN}; else too slow",
+        },
+        "states": about,
+        "null_call": null,
+        "strategies": results,
+    }
+
+
+# -- the table --------------------------------------------------------------------------
+def _n(x: float) -> str:
+    """A latency [ns] for the table: integers, thousands separated."""
+    return f"{x:,.0f}"
+
+
+def format_table(doc: dict[str, Any]) -> str:
+    """The readable report of a :func:`run_bench` document."""
+    h, s, st = doc["header"], doc["settings"], doc["states"]
+    feats = ",".join(h["target_features"]) or "none"
+    commit = h["commit"] or "unknown commit"
+    rows = doc["strategies"]
+    clock = rows[0]["core"]["clock_overhead_ns"] if rows else float("nan")
+    py_clock = doc["null_call"]["clock_overhead_ns"]
+    lines = [
+        f"pmsm-fcs {h['version']} ({commit}), {h['build_profile']} build [{feats}], "
+        f"{h['cpu']}, {h['cores']} cores, Python {h['python']}",
+        f"states: {st['count']:,} measurements from one closed-loop run ({st['scenario']}); "
+        f"{100 * st['saturated_fraction']:.0f}% with i_q* at the limit",
+        f"clock overhead subtracted from every latency: Rust {clock:.0f} ns, Python "
+        f"{py_clock:.0f} ns per pair of reads; budget {s['budget_us']:g} us",
+        "",
+        f"in-core, timed inside Rust [ns] ({s['decisions']:,} decisions each)",
+        f"{'strategy':<9}{'evaluations':>18}{'batch':>9}{'mean':>9}{'p50':>9}{'p99':>9}"
+        f"{'p99.9':>9}{'max':>11}",
+    ]
+    for r in rows:
+        c = r["core"]
+        ev = c["evaluations"]["per_level_mean"]
+        levels = "+".join(f"{v:g}" for v in ev)
+        lines.append(
+            f"{r['name']:<9}{levels:>18}{_n(c['batch_mean_ns']):>9}{_n(c['mean_ns']):>9}"
+            f"{_n(c['p50_ns']):>9}{_n(c['p99_ns']):>9}{_n(c['p99_9_ns']):>9}"
+            f"{_n(c['max_ns']):>11}"
+        )
+    null = doc["null_call"]
+    lines += [
+        "",
+        f"one call from Python [ns] ({s['python_calls']:,} calls each; a call that does "
+        f"nothing: mean {_n(null['mean_ns'])}, batch {_n(null['batch_mean_ns'])}) and the "
+        "pure-Python reference [us]",
+        f"{'strategy':<9}{'batch':>9}{'mean':>9}{'p99':>9}{'p99.9':>9}{'+call':>8}"
+        f"{'ref mean':>11}{'calls':>7}{'x core':>9}{'x call':>8}",
+    ]
+    for r in rows:
+        p, ref, sp = r["python"], r["reference"], r["speedup"]
+        lines.append(
+            f"{r['name']:<9}{_n(p['batch_mean_ns']):>9}{_n(p['mean_ns']):>9}"
+            f"{_n(p['p99_ns']):>9}{_n(p['p99_9_ns']):>9}{_n(p['added_ns']):>8}"
+            f"{ref['mean_ns'] / 1e3:>11,.1f}{ref['calls']:>7,}"
+            f"{sp['core_vs_reference']:>9,.0f}{sp['python_vs_reference']:>8,.0f}"
+        )
+    lines += [
+        "",
+        f"budget {s['budget_us']:g} us: margin = budget / in-core p99.9 ({s['verdict']})",
+        f"{'strategy':<9}{'margin':>9}  verdict",
+    ]
+    for r in rows:
+        b = r["budget"]
+        note = "  (max above the budget: preemption)" if b["max_exceeds_budget"] else ""
+        lines.append(f"{r['name']:<9}{b['margin']:>9,.1f}  {b['verdict']}{note}")
+    return "\n".join(lines)
+
+
+# -- the command ------------------------------------------------------------------------
+def register(subparsers: Any) -> None:
+    """Add the ``bench`` subcommand (see :mod:`pmsm_fcs.cli`)."""
+    p = subparsers.add_parser(
+        "bench",
+        help="measure each controller's decision latency against a control period",
+        description="Time one decision of each strategy in the Rust core, through one "
+        "Python call and in the pure-Python reference, on measurements recorded from a "
+        "closed-loop run; compare the in-core p99.9 with the budget.",
+    )
+    p.add_argument("--strategies", nargs="+", default=list(DEFAULT_STRATEGIES),
+                   metavar="SPEC", help="single, full-N, im-N (default: %(default)s)")  # fmt: skip
+    p.add_argument("--budget-us", type=float, default=30.0,
+                   help="control period to compare with [us] (default 30)")  # fmt: skip
+    p.add_argument("--decisions", type=int, default=None,
+                   help=f"in-core decisions per strategy (default {DECISIONS:,}; "
+                   f"--quick {QUICK_DECISIONS:,})")  # fmt: skip
+    p.add_argument("--json", metavar="FILE", default=None,
+                   help="also write the results as JSON ('-' for stdout, no table)")  # fmt: skip
+    p.add_argument("--quick", action="store_true", help="fewer decisions: ends in seconds")
+    p.set_defaults(func=main)
+
+
+def main(args: Any) -> int:
+    try:
+        specs = [parse_spec(t) for text in args.strategies for t in text.split(",") if t]
+        if not specs:
+            raise ParameterError("--strategies is empty: expected at least one strategy")
+
+        def say(msg: str) -> None:
+            print(f"bench: {msg}", file=sys.stderr, flush=True)
+
+        doc = run_bench(specs, args.budget_us, args.decisions, args.quick, say)
+    except ParameterError as exc:
+        print(f"pmsm-fcs bench: error: {exc}", file=sys.stderr)
+        return 2
+    if args.json == "-":
+        json.dump(doc, sys.stdout, indent=2)
+        print()
+        return 0
+    print(format_table(doc))
+    if args.json:
+        Path(args.json).write_text(json.dumps(doc, indent=2) + "\n")
+        print(f"\nwrote {args.json}")
+    return 0

@@ -1,0 +1,257 @@
+//! Latency of the core's decisions, timed inside Rust, for `pmsm-fcs bench`.
+//!
+//! Private to the package (`pmsm_fcs.bench` is the interface): `_time_decisions` runs the
+//! core's `Controller::decide` over recorded measurements with the GIL released and
+//! returns the raw numbers (per-call latencies, the clock's own overhead, a batch time,
+//! the evaluation counts), `_null_decide` is a call with `decide`'s signature that does
+//! nothing (the cost of crossing from Python into Rust), and `_build_info` says how the
+//! module was compiled.
+
+use crate::batch::{common_length, f64_array, state_array};
+use crate::controller::Controller;
+use crate::errors::parameter;
+use numpy::PyArray1;
+use pmsm_fcs_core::{Measurement, MAX_HORIZON};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::hint::black_box;
+use std::time::Instant;
+
+/// Back-to-back clock reads sampled to measure the clock's own overhead.
+const CLOCK_SAMPLES: usize = 200_000;
+/// The batch pass is split into this many chunks, each timed on its own.
+const CHUNKS: usize = 10;
+
+/// Everything one timing run measured.
+struct Timings {
+    per_call_ns: Vec<u64>,
+    clock_ns: Vec<u64>,
+    batch_ns: u64,
+    chunk_ns: Vec<u64>,
+    evaluations: [u64; MAX_HORIZON],
+    evaluations_min: [u32; MAX_HORIZON],
+    evaluations_max: [u32; MAX_HORIZON],
+    limited: u64,
+    fault: u64,
+    checksum: u64,
+}
+
+/// Nanoseconds between two instants, saturating at `u64::MAX`.
+#[inline(always)]
+fn nanos(t0: Instant, t1: Instant) -> u64 {
+    u64::try_from(t1.duration_since(t0).as_nanos()).unwrap_or(u64::MAX)
+}
+
+fn run(
+    ctrl: &pmsm_fcs_core::Controller,
+    states: &[Measurement],
+    n: usize,
+    warmup: usize,
+) -> Timings {
+    let len = states.len();
+    let mut k = 0;
+    let mut next = || {
+        let m = &states[k];
+        k = if k + 1 == len { 0 } else { k + 1 };
+        m
+    };
+    // Warm-up: caches, branch predictors and the CPU's clock settle; results discarded.
+    let mut checksum = 0u64;
+    for _ in 0..warmup {
+        if let Ok(d) = ctrl.decide(black_box(next())) {
+            checksum = checksum.wrapping_add(d.state as u64);
+        }
+    }
+    // The clock's own overhead: two reads with nothing between them.
+    let mut clock_ns = vec![0u64; CLOCK_SAMPLES];
+    for c in clock_ns.iter_mut() {
+        let t0 = Instant::now();
+        black_box(&t0);
+        let t1 = Instant::now();
+        *c = nanos(t0, t1);
+    }
+    // Per call: each decision between two clock reads (black_box keeps the decision from
+    // moving outside them); the counts are read from the decisions themselves.
+    let mut per_call_ns = vec![0u64; n];
+    let mut evaluations = [0u64; MAX_HORIZON];
+    let mut evaluations_min = [u32::MAX; MAX_HORIZON];
+    let mut evaluations_max = [0u32; MAX_HORIZON];
+    let (mut limited, mut fault) = (0u64, 0u64);
+    for slot in per_call_ns.iter_mut() {
+        let m = next();
+        let t0 = Instant::now();
+        let d = black_box(ctrl.decide(black_box(m)));
+        let t1 = Instant::now();
+        *slot = nanos(t0, t1);
+        if let Ok(d) = d {
+            for level in 0..MAX_HORIZON {
+                let e = d.evaluations[level];
+                evaluations[level] += e as u64;
+                evaluations_min[level] = evaluations_min[level].min(e);
+                evaluations_max[level] = evaluations_max[level].max(e);
+            }
+            limited += d.limited as u64;
+            fault += d.fault as u64;
+            checksum = checksum.wrapping_add(d.state as u64);
+        }
+    }
+    // Batch: the same decisions back to back, one clock read per chunk.
+    let chunk = n.div_ceil(CHUNKS);
+    let mut chunk_ns = Vec::with_capacity(CHUNKS);
+    let mut done = 0;
+    let start = Instant::now();
+    while done < n {
+        let size = chunk.min(n - done);
+        let t0 = Instant::now();
+        for _ in 0..size {
+            if let Ok(d) = black_box(ctrl.decide(black_box(next()))) {
+                checksum = checksum.wrapping_add(d.state as u64);
+            }
+        }
+        chunk_ns.push(nanos(t0, Instant::now()));
+        done += size;
+    }
+    let batch_ns = nanos(start, Instant::now());
+    Timings {
+        per_call_ns,
+        clock_ns,
+        batch_ns,
+        chunk_ns,
+        evaluations,
+        evaluations_min,
+        evaluations_max,
+        limited,
+        fault,
+        checksum,
+    }
+}
+
+/// Times `ctrl.decide` on the recorded measurements (cycled), inside Rust.
+///
+/// Returns a dict: ``per_call_ns`` (uint64 array of ``decisions`` latencies, clock
+/// overhead included), ``clock_ns`` (back-to-back clock reads), ``batch_ns`` and
+/// ``chunk_ns`` (the same number of decisions timed as a batch, no per-call clock),
+/// ``evaluations``, ``evaluations_min``, ``evaluations_max`` (per level, over the
+/// per-call pass), ``limited``, ``fault``, ``decisions``, ``warmup``, ``clock``.
+#[pyfunction]
+#[pyo3(name = "_time_decisions")]
+#[pyo3(signature = (ctrl, i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref, applied, decisions, warmup))]
+#[allow(clippy::too_many_arguments)]
+pub fn time_decisions<'py>(
+    py: Python<'py>,
+    ctrl: &Controller,
+    i_d: &Bound<'py, PyAny>,
+    i_q: &Bound<'py, PyAny>,
+    theta_e: &Bound<'py, PyAny>,
+    w_e: &Bound<'py, PyAny>,
+    i_d_ref: &Bound<'py, PyAny>,
+    i_q_ref: &Bound<'py, PyAny>,
+    applied: &Bound<'py, PyAny>,
+    decisions: i64,
+    warmup: i64,
+) -> PyResult<Bound<'py, PyDict>> {
+    if decisions < 1 {
+        return Err(parameter("decisions", decisions, "an integer >= 1"));
+    }
+    if warmup < 0 {
+        return Err(parameter("warmup", warmup, "an integer >= 0"));
+    }
+    let names = ["i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref"];
+    let arrays = [i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref]
+        .iter()
+        .zip(names)
+        .map(|(a, name)| f64_array(a, name))
+        .collect::<PyResult<Vec<_>>>()?;
+    let cols = arrays
+        .iter()
+        .map(|a| a.as_slice())
+        .collect::<Result<Vec<_>, _>>()?;
+    let states = state_array(applied, "applied")?;
+    let mut lengths: Vec<(&str, usize)> = names
+        .iter()
+        .copied()
+        .zip(cols.iter().map(|c| c.len()))
+        .collect();
+    lengths.push(("applied", states.len()));
+    let len = common_length(&lengths)?;
+    let measurements: Vec<Measurement> = (0..len)
+        .map(|k| Measurement {
+            i_d: cols[0][k],
+            i_q: cols[1][k],
+            theta_e: cols[2][k],
+            w_e: cols[3][k],
+            i_d_ref: cols[4][k],
+            i_q_ref: cols[5][k],
+            applied: states[k],
+        })
+        .collect();
+    let core = *ctrl.core();
+    let (n, w) = (decisions as usize, warmup as usize);
+    let t = py.detach(|| run(&core, &measurements, n, w));
+    let out = PyDict::new(py);
+    out.set_item("per_call_ns", PyArray1::from_vec(py, t.per_call_ns))?;
+    out.set_item("clock_ns", PyArray1::from_vec(py, t.clock_ns))?;
+    out.set_item("batch_ns", t.batch_ns)?;
+    out.set_item("chunk_ns", t.chunk_ns)?;
+    let h = core.config().horizon;
+    out.set_item("evaluations", t.evaluations[..h].to_vec())?;
+    out.set_item("evaluations_min", t.evaluations_min[..h].to_vec())?;
+    out.set_item("evaluations_max", t.evaluations_max[..h].to_vec())?;
+    out.set_item("limited", t.limited)?;
+    out.set_item("fault", t.fault)?;
+    out.set_item("decisions", n)?;
+    out.set_item("warmup", w)?;
+    out.set_item("checksum", t.checksum)?;
+    out.set_item("clock", "std::time::Instant (CLOCK_MONOTONIC)")?;
+    Ok(out)
+}
+
+/// A call with `Controller.decide`'s arguments that converts them and does nothing: the
+/// cost of one call from Python into this module.
+#[pyfunction]
+#[pyo3(name = "_null_decide")]
+#[allow(clippy::too_many_arguments)]
+pub fn null_decide(
+    i_d: f64,
+    i_q: f64,
+    theta_e: f64,
+    w_e: f64,
+    i_d_ref: f64,
+    i_q_ref: f64,
+    applied: i64,
+) {
+    black_box((i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref, applied));
+}
+
+/// How this module was compiled: ``profile`` ("release" or "debug", from
+/// ``debug_assertions``), ``target_arch`` and the SIMD ``target_features`` enabled at
+/// compile time (a portable x86-64 build has SSE2 only; ``-C target-cpu=native`` adds more).
+#[pyfunction]
+#[pyo3(name = "_build_info")]
+pub fn build_info(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item(
+        "profile",
+        if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        },
+    )?;
+    out.set_item("target_arch", std::env::consts::ARCH)?;
+    let mut features: Vec<&str> = Vec::new();
+    macro_rules! feature {
+        ($($f:literal),*) => { $( if cfg!(target_feature = $f) { features.push($f); } )* };
+    }
+    feature!("sse2", "sse4.1", "avx", "avx2", "fma", "avx512f", "neon");
+    out.set_item("target_features", features)?;
+    Ok(out)
+}
+
+/// Adds the functions above to the module.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(time_decisions, m)?)?;
+    m.add_function(wrap_pyfunction!(null_decide, m)?)?;
+    m.add_function(wrap_pyfunction!(build_info, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,144 @@
+"""``pmsm-fcs bench``: the report's structure and counts (no timing is asserted here)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import pmsm_fcs as pf
+from pmsm_fcs import _core, bench, cli
+
+#: Evaluations per level of each strategy (SPEC 5), as the bench must measure them.
+COUNTS = {
+    "single": [8],
+    "full-2": [8, 64],
+    "full-3": [8, 64, 512],
+    "im-2": [8, 16],
+    "im-3": [8, 16, 32],
+}
+LATENCY_KEYS = {"mean_ns", "p50_ns", "p99_ns", "p99_9_ns", "max_ns"}
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    path = tmp_path_factory.mktemp("bench") / "bench.json"
+    argv = ["bench", "--quick", "--decisions", "3000", "--budget-us", "25", "--json", str(path),
+            "--strategies", "single", "full-2,full-3", "im-2", "im-3"]  # fmt: skip
+    assert cli.main(argv) == 0
+    return json.loads(path.read_text())
+
+
+def test_header_names_the_machine_and_the_build(report):
+    h = report["header"]
+    assert h["version"] == pf.__version__
+    assert h["build_profile"] in ("release", "debug")
+    assert h["build_profile"] == _core._build_info()["profile"]
+    assert isinstance(h["cpu"], str) and h["cpu"]
+    assert isinstance(h["cores"], int) and h["cores"] >= 1
+    assert "commit" in h and isinstance(h["target_features"], list)
+
+
+def test_settings_and_states_are_recorded(report):
+    s = report["settings"]
+    assert s["budget_us"] == 25.0 and s["decisions"] == 3000 and s["quick"] is True
+    st = report["states"]
+    assert st["source"] == "pmsm_fcs.simulation.run"
+    assert st["count"] == 13_333  # 0.4 s at 30 us
+    assert 0.0 < st["saturated_fraction"] < 1.0  # the start-up at the limit, then not
+
+
+def test_every_strategy_is_reported_in_order_with_measured_counts(report):
+    names = [r["name"] for r in report["strategies"]]
+    assert names == ["single", "full-2", "full-3", "im-2", "im-3"]
+    for r in report["strategies"]:
+        core = r["core"]
+        assert core["decisions"] == 3000 and core["warmup"] >= 1000
+        ev = core["evaluations"]
+        # No decision of a closed-loop run is a fault, so every one counts the full tree.
+        assert ev["fault"] == 0
+        assert ev["per_level_min"] == ev["per_level_max"] == COUNTS[r["name"]]
+        assert ev["per_level_mean"] == [float(c) for c in COUNTS[r["name"]]]
+        assert ev["total_mean"] == sum(COUNTS[r["name"]])
+
+
+def test_latency_statistics_are_ordered_and_consistent(report):
+    for r in report["strategies"]:
+        for part in (r["core"], r["core"]["raw"], r["python"], r["reference"]):
+            assert LATENCY_KEYS <= part.keys()
+            assert 0.0 <= part["p50_ns"] <= part["p99_ns"] <= part["p99_9_ns"] <= part["max_ns"]
+        core, raw = r["core"], r["core"]["raw"]
+        # The clock's overhead is subtracted, never added.
+        assert core["clock_overhead_ns"] > 0.0
+        assert core["p50_ns"] <= raw["p50_ns"] and core["max_ns"] <= raw["max_ns"]
+        assert core["batch_mean_ns"] > 0.0
+        assert core["batch_chunk_mean_ns"]["min"] <= core["batch_chunk_mean_ns"]["max"]
+        assert r["python"]["calls"] == bench.QUICK_PYTHON_CALLS
+        assert 20 <= r["reference"]["calls"] <= bench.QUICK_REFERENCE_CALLS
+        b = r["budget"]
+        assert b["budget_ns"] == 25_000.0
+        assert b["margin"] == pytest.approx(25_000.0 / core["p99_9_ns"])
+        assert b["verdict"] == bench.verdict(b["margin"])
+        assert r["speedup"]["core_vs_reference"] == pytest.approx(
+            r["reference"]["mean_ns"] / core["batch_mean_ns"]
+        )
+
+
+def test_the_table_lists_every_strategy(report):
+    text = bench.format_table(report)
+    assert report["header"]["cpu"] in text
+    for r in report["strategies"]:
+        assert any(line.startswith(r["name"] + " ") for line in text.splitlines())
+
+
+def test_verdicts_follow_the_margin():
+    assert bench.verdict(2.0) == "fits"
+    assert bench.verdict(1.99) == "tight"
+    assert bench.verdict(1.0) == "tight"
+    assert bench.verdict(0.5) == "too slow"
+
+
+@pytest.mark.parametrize(
+    ("text", "name", "horizon"),
+    [("single", "single", 1), ("full-4", "full", 4), ("IM-3", "im", 3), ("full", "full", 2)],
+)
+def test_strategy_specs_parse(text, name, horizon):
+    assert bench.parse_spec(text) == bench.Spec(name, horizon)
+
+
+@pytest.mark.parametrize("text", ["im-1", "full-5", "mpc-2", "im-x", "single-2"])
+def test_bad_strategy_specs_are_refused_by_name(text, capsys):
+    with pytest.raises(pf.ParameterError, match=text):
+        bench.parse_spec(text)
+    assert cli.main(["bench", "--quick", "--strategies", text]) == 2
+    assert text in capsys.readouterr().err
+
+
+def test_timing_inputs_are_checked():
+    ctrl = pf.Controller(pf.MotorParams.paper(), strategy="single")
+    x = np.zeros(4)
+    applied = np.zeros(4, dtype=np.uint8)
+    with pytest.raises(pf.ParameterError, match="decisions"):
+        _core._time_decisions(ctrl, x, x, x, x, x, x, applied, 0, 0)
+    with pytest.raises(pf.ParameterError, match="warmup"):
+        _core._time_decisions(ctrl, x, x, x, x, x, x, applied, 10, -1)
+    with pytest.raises(pf.ArrayShapeError):
+        _core._time_decisions(ctrl, x, x, x, x, x, np.zeros(3), applied, 10, 0)
+    with pytest.raises(pf.StateIndexError):
+        _core._time_decisions(ctrl, x, x, x, x, x, x, applied + 8, 10, 0)
+    with pytest.raises(pf.ParameterError, match="budget_us"):
+        bench.run_bench([bench.Spec("single", 1)], budget_us=-1.0, quick=True)
+
+
+def test_core_timing_counts_faults_and_cycles_the_states():
+    # Two states, one of them not finite: over 6 decisions, 3 are faults with no evaluation.
+    ctrl = pf.Controller(pf.MotorParams.paper(), strategy="im", horizon=3)
+    i_d = np.array([0.5, np.nan])
+    z = np.zeros(2)
+    raw = _core._time_decisions(ctrl, i_d, z, z, z, z, z, np.zeros(2, dtype=np.uint8), 6, 0)
+    assert raw["decisions"] == 6 and raw["fault"] == 3 and raw["limited"] == 0
+    assert raw["evaluations"] == [3 * 8, 3 * 16, 3 * 32]
+    assert raw["evaluations_min"] == [0, 0, 0] and raw["evaluations_max"] == [8, 16, 32]
+    assert len(raw["per_call_ns"]) == 6 and raw["per_call_ns"].dtype == np.uint64
+    assert len(raw["chunk_ns"]) >= 1 and raw["batch_ns"] >= 0
