@@ -1,5 +1,6 @@
 """Type stubs of the compiled module ``pmsm_fcs._core`` (checked by mypy.stubtest)."""
 
+from collections.abc import Sequence
 from typing import Any, Literal, Optional, final, overload
 
 import numpy as np
@@ -7,7 +8,17 @@ import numpy.typing as npt
 
 __version__: str
 MAX_HORIZON: int
-__all__ = ["MAX_HORIZON", "Controller", "Decision", "Eso", "MotorParams", "SpeedPi", "__version__"]
+__all__ = [
+    "MAX_HORIZON",
+    "Controller",
+    "Decision",
+    "Eso",
+    "MotorParams",
+    "SpeedPi",
+    "__version__",
+    "simulate_closed_loop",
+    "simulate_closed_loop_batch",
+]
 
 @final
 class MotorParams:
@@ -175,3 +186,39 @@ class Eso:
     def z1(self) -> float: ...
     @property
     def z2(self) -> float: ...
+
+# The closed loop of rust/sim (pmsm_fcs.engine wraps these).
+def simulate_closed_loop(
+    controller: Controller,
+    motor: Any,
+    speed_loop: Optional[SpeedPi | Eso],
+    w_ref: _F64,
+    t_load: _F64,
+    i_q_ref: _F64,
+    *,
+    ts: Optional[float] = None,
+    speed_divider: Optional[int] = None,
+    substeps: Optional[int] = None,
+    held_speed: bool = False,
+    x0: tuple[float, float, float, float] = ...,  # (0.0, 0.0, 0.0, 0.0)
+    noise: Optional[_F64] = None,
+    current_offset: tuple[float, float, float] = ...,  # (0.0, 0.0, 0.0)
+) -> dict[str, np.ndarray]: ...
+def simulate_closed_loop_batch(
+    controller: Controller,
+    motors: Sequence[Any],
+    speed_loops: Sequence[Optional[SpeedPi | Eso]],
+    w_ref: _F64,
+    t_load: _F64,
+    i_q_ref: _F64,
+    *,
+    ts: Optional[float] = None,
+    speed_divider: Optional[int] = None,
+    substeps: Optional[int] = None,
+    held_speed: bool = False,
+    x0: Optional[_F64] = None,
+    noise: Optional[_F64] = None,
+    noisy: Optional[npt.NDArray[np.bool_]] = None,
+    current_offset: Optional[_F64] = None,
+    threads: Optional[int] = None,
+) -> dict[str, np.ndarray]: ...

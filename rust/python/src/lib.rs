@@ -5,6 +5,7 @@ mod batch;
 mod controller;
 mod errors;
 mod params;
+mod sim;
 mod speed;
 
 use pyo3::prelude::*;
@@ -18,5 +19,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::Controller>()?;
     m.add_class::<speed::SpeedPi>()?;
     m.add_class::<speed::Eso>()?;
+    m.add_function(wrap_pyfunction!(sim::simulate_closed_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::simulate_closed_loop_batch, m)?)?;
     Ok(())
 }

@@ -1,0 +1,352 @@
+//! The simulated motor (SPEC 7): what the drive really does, not what the controller
+//! believes.
+//!
+//! State `(i_d, i_q, w_m, theta_e)`, the continuous dq model of paper eq. 1-3 with its own
+//! parameters (Ld != Lq allowed) and `theta_e' = w_e = p w_m`:
+//! ```text
+//! Ld di_d/dt = u_d - Rs i_d + w_e Lq i_q
+//! Lq di_q/dt = u_q - Rs i_q - w_e Ld i_d - w_e psi_f
+//! J  dw_m/dt = T_e - B w_m - T_L,   T_e = 1.5 p (psi_f i_q + (Ld - Lq) i_d i_q)
+//! ```
+//! The inverter holds the alpha-beta voltage of the applied state over the period, so in dq
+//! the voltage rotates at `-w_e` inside it; the load torque is held over the period.
+//!
+//! Two integrators, the same schemes with the same operation order as
+//! `pmsm_fcs.plant.Plant` (whose tests check them against an independent high-accuracy
+//! solver), so that the two plants agree to rounding:
+//! - free speed: classical RK4 with `substeps` steps per period on the state augmented with
+//!   the dq voltage `(v_d, v_q)`, which obeys `v_d' = w_e v_q`, `v_q' = -w_e v_d`
+//!   (`rk4.rs`, which also steps several drives in lock-step for the batch, [`Lanes`]);
+//! - held speed (a dynamometer): with `w_e` constant, `(i_d, i_q, u_d, u_q, 1)` is linear
+//!   and time-invariant, and one matrix exponential advances it a period exactly.
+//!
+//! The electrical angle is wrapped into `[0, 2 pi)` after every period.
+
+use crate::expm::{expm, Mat5};
+use crate::rk4::Rk4;
+use crate::transforms::Rotation;
+use core::f64::consts::TAU;
+use pmsm_fcs_core::{Error, MotorParams};
+
+/// The plant's state at a sample instant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PlantState {
+    /// dq currents [A].
+    pub i_d: f64,
+    pub i_q: f64,
+    /// Mechanical speed [rad/s].
+    pub w_m: f64,
+    /// Electrical angle [rad].
+    pub theta_e: f64,
+}
+
+/// `x mod m` for `m > 0` with Python's float semantics (the sign of `m`, `+0.0` for an
+/// exact multiple), so that angles wrap exactly as in `pmsm_fcs.plant`.
+#[inline]
+pub fn py_mod(x: f64, m: f64) -> f64 {
+    let r = x % m;
+    if r == 0.0 {
+        0.0
+    } else if r < 0.0 {
+        r + m
+    } else {
+        r
+    }
+}
+
+/// Alpha-beta voltage of the eight states (SPEC 2) for `vdc`, formed like
+/// `pmsm_fcs.switching.voltages_ab(1.0)` times `vdc`.
+fn voltages_ab(vdc: f64) -> [[f64; 2]; 8] {
+    const LEGS: [[u8; 3]; 8] = [
+        [0, 0, 0],
+        [1, 0, 0],
+        [1, 1, 0],
+        [0, 1, 0],
+        [0, 1, 1],
+        [0, 0, 1],
+        [1, 0, 1],
+        [1, 1, 1],
+    ];
+    let scale_a = 2.0 / 3.0;
+    let scale_b = 1.0 / 3f64.sqrt();
+    LEGS.map(|[sa, sb, sc]| {
+        let u_a = scale_a * (sa as f64 - (sb + sc) as f64 * 0.5);
+        let u_b = scale_b * (sb as f64 - sc as f64);
+        [u_a * vdc, u_b * vdc]
+    })
+}
+
+#[derive(Clone, Copy, Debug)]
+enum Integrator {
+    Rk4(Rk4<1>),
+    /// Rows i_d and i_q of `exp(A ts)` for `(i_d, i_q, u_d, u_q, 1)`, at speed `w_m`.
+    Held {
+        w_m: f64,
+        rows: [[f64; 5]; 2],
+    },
+}
+
+/// One simulated PMSM with an ideal two-level inverter, stepped a period at a time.
+#[derive(Clone, Copy, Debug)]
+pub struct Plant {
+    motor: MotorParams,
+    ts: f64,
+    voltages: [[f64; 2]; 8],
+    integrator: Integrator,
+}
+
+impl Plant {
+    /// The free-speed plant: RK4 with `substeps` steps per period `ts`.
+    pub fn free(motor: MotorParams, ts: f64, substeps: u32) -> Result<Self, Error> {
+        motor.validate()?;
+        check_ts(ts)?;
+        if substeps == 0 {
+            return Err(Error::parameter("substeps", 0.0, "an integer >= 1"));
+        }
+        let rk4 = Rk4::new(&motor, substeps);
+        Ok(Self {
+            motor,
+            ts,
+            voltages: voltages_ab(motor.vdc),
+            integrator: Integrator::Rk4(rk4),
+        })
+    }
+
+    /// The held-speed plant (a dynamometer keeps `w_m`): exact stepping of the currents;
+    /// the load torque is ignored.
+    pub fn held_speed(motor: MotorParams, ts: f64, w_m: f64) -> Result<Self, Error> {
+        motor.validate()?;
+        check_ts(ts)?;
+        if !w_m.is_finite() {
+            return Err(Error::parameter("w_m", w_m, "a finite number"));
+        }
+        let (rs, ld, lq, psi_f) = (motor.rs, motor.ld, motor.lq, motor.psi_f);
+        let w_e = motor.p as f64 * w_m;
+        let mut a: Mat5 = [[0.0; 5]; 5];
+        a[0][0] = -rs / ld;
+        a[0][1] = w_e * lq / ld;
+        a[0][2] = 1.0 / ld;
+        a[1][0] = -w_e * ld / lq;
+        a[1][1] = -rs / lq;
+        a[1][3] = 1.0 / lq;
+        a[1][4] = -w_e * psi_f / lq;
+        // (u_d, u_q) of a constant alpha-beta vector seen from a frame turning at w_e.
+        a[2][3] = w_e;
+        a[3][2] = -w_e;
+        let phi = expm(&a.map(|row| row.map(|x| x * ts)));
+        Ok(Self {
+            motor,
+            ts,
+            voltages: voltages_ab(motor.vdc),
+            integrator: Integrator::Held {
+                w_m,
+                rows: [phi[0], phi[1]],
+            },
+        })
+    }
+
+    pub fn motor(&self) -> &MotorParams {
+        &self.motor
+    }
+
+    pub fn ts(&self) -> f64 {
+        self.ts
+    }
+
+    /// The imposed speed of a held-speed plant, `None` for a free one.
+    pub fn held_w_m(&self) -> Option<f64> {
+        match self.integrator {
+            Integrator::Held { w_m, .. } => Some(w_m),
+            Integrator::Rk4(_) => None,
+        }
+    }
+
+    /// Electromagnetic torque `T_e = 1.5 p (psi_f i_q + (Ld - Lq) i_d i_q)` (eq. 3).
+    #[inline]
+    pub fn torque(&self, x: &PlantState) -> f64 {
+        let m = &self.motor;
+        1.5 * m.p as f64 * (m.psi_f * x.i_q + (m.ld - m.lq) * x.i_d * x.i_q)
+    }
+
+    /// The dq voltage of `state` (0..=7, taken mod 8) at the rotor angle `r`: the
+    /// alpha-beta vector held over the period, seen from the rotor at its start.
+    #[inline(always)]
+    fn v_dq(&self, r: Rotation, state: u8) -> (f64, f64) {
+        let [u_a, u_b] = self.voltages[(state & 7) as usize];
+        r.ab_to_dq(u_a, u_b)
+    }
+
+    /// Advances `x` by one period with switching state `state` (0..=7, taken mod 8)
+    /// held in alpha-beta and the load torque `t_l` [N m] held.
+    #[inline]
+    pub fn step(&self, x: &mut PlantState, state: u8, t_l: f64) {
+        self.step_at(x, Rotation::new(x.theta_e), state, t_l);
+    }
+
+    /// [`Plant::step`] with the rotation of `x.theta_e` already at hand.
+    #[inline]
+    pub(crate) fn step_at(&self, x: &mut PlantState, r: Rotation, state: u8, t_l: f64) {
+        let (v_d, v_q) = self.v_dq(r, state);
+        match &self.integrator {
+            Integrator::Rk4(c) => {
+                let mut xs = [*x];
+                c.step(&mut xs, [v_d], [v_q], self.ts, &[t_l]);
+                *x = xs[0];
+            }
+            Integrator::Held { w_m, rows: [r, s] } => {
+                let (i_d, i_q) = (x.i_d, x.i_q);
+                x.i_d = r[0] * i_d + r[1] * i_q + r[2] * v_d + r[3] * v_q + r[4];
+                x.i_q = s[0] * i_d + s[1] * i_q + s[2] * v_d + s[3] * v_q + s[4];
+                x.w_m = *w_m;
+                x.theta_e += self.motor.p as f64 * w_m * self.ts;
+            }
+        }
+        x.theta_e = py_mod(x.theta_e, TAU);
+    }
+}
+
+/// L plants stepped in lock-step: each lane gives exactly what [`Plant::step`] gives,
+/// but free-speed lanes with a common period and substeps share one RK4 pass, whose
+/// independent chains the CPU overlaps (see `rk4.rs`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Lanes<const L: usize> {
+    plants: [Plant; L],
+    /// The lanes' RK4 constants side by side, when they can share a pass.
+    rk4: Option<(Rk4<L>, f64)>,
+}
+
+impl<const L: usize> Lanes<L> {
+    pub(crate) fn new(plants: [Plant; L]) -> Self {
+        let ts = plants.first().map_or(0.0, |p| p.ts);
+        let constants: Option<Vec<&Rk4<1>>> = plants
+            .iter()
+            .map(|p| match &p.integrator {
+                Integrator::Rk4(c) if p.ts == ts => Some(c),
+                _ => None,
+            })
+            .collect();
+        let rk4 = constants
+            .and_then(|c| <[&Rk4<1>; L]>::try_from(c).ok())
+            .and_then(Rk4::gather)
+            .map(|c| (c, ts));
+        Self { plants, rk4 }
+    }
+
+    pub(crate) fn plant(&self, lane: usize) -> &Plant {
+        &self.plants[lane]
+    }
+
+    /// Advances every lane by one period, as `plants[l].step(&mut x[l], states[l],
+    /// t_l[l])` would; `r[l]` is the rotation of `x[l].theta_e`.
+    #[inline]
+    pub(crate) fn step(
+        &self,
+        x: &mut [PlantState; L],
+        r: &[Rotation; L],
+        states: &[u8; L],
+        t_l: &[f64; L],
+    ) {
+        let Some((rk4, ts)) = &self.rk4 else {
+            for l in 0..L {
+                self.plants[l].step_at(&mut x[l], r[l], states[l], t_l[l]);
+            }
+            return;
+        };
+        let mut v_d = [0.0; L];
+        let mut v_q = [0.0; L];
+        for l in 0..L {
+            (v_d[l], v_q[l]) = self.plants[l].v_dq(r[l], states[l]);
+        }
+        rk4.step(x, v_d, v_q, *ts, t_l);
+        for s in x.iter_mut() {
+            s.theta_e = py_mod(s.theta_e, TAU);
+        }
+    }
+}
+
+fn check_ts(ts: f64) -> Result<(), Error> {
+    if ts.is_finite() && ts > 0.0 {
+        Ok(())
+    } else {
+        Err(Error::parameter("ts", ts, "a finite number > 0"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn voltages_follow_spec_2() {
+        let v = voltages_ab(300.0);
+        assert_eq!(v[0], [0.0, 0.0]);
+        assert_eq!(v[7], [0.0, 0.0]);
+        assert!((v[1][0] - 200.0).abs() < 1e-12 && v[1][1] == 0.0);
+        assert!((v[3][0] + 100.0).abs() < 1e-12);
+        assert!((v[3][1] - 300.0 / 3f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn python_modulo_semantics() {
+        assert_eq!(py_mod(-0.5, TAU), TAU - 0.5);
+        assert_eq!(py_mod(TAU, TAU), 0.0);
+        assert!(py_mod(-TAU, TAU).is_sign_positive());
+        assert_eq!(py_mod(1.0, TAU), 1.0);
+    }
+
+    #[test]
+    fn held_and_free_plants_agree_at_constant_speed() {
+        // With J huge the RK4 plant barely changes speed, so both integrate the same
+        // linear current dynamics; RK4's error at 4 substeps is far below 1e-6 A.
+        let motor = MotorParams {
+            j: 1e12,
+            ..MotorParams::paper()
+        };
+        let w_m = 100.0;
+        let held = Plant::held_speed(motor, 30e-6, w_m).unwrap();
+        let free = Plant::free(motor, 30e-6, 4).unwrap();
+        let mut a = PlantState {
+            w_m,
+            theta_e: 0.3,
+            ..Default::default()
+        };
+        let mut b = a;
+        for k in 0..500u32 {
+            let s = (k * 5 % 8) as u8;
+            held.step(&mut a, s, 0.0);
+            free.step(&mut b, s, 0.0);
+        }
+        assert!((a.i_d - b.i_d).abs() < 1e-7, "{a:?} {b:?}");
+        assert!((a.i_q - b.i_q).abs() < 1e-7, "{a:?} {b:?}");
+        assert!((a.theta_e - b.theta_e).abs() < 1e-9);
+        assert!(
+            a.i_d.abs() + a.i_q.abs() > 1.0,
+            "the test drove some current"
+        );
+    }
+
+    #[test]
+    fn zero_vector_at_standstill_decays_the_current() {
+        // u = 0, w = 0: di/dt = -Rs/L i, so i(ts) = i(0) exp(-Rs ts / L).
+        let motor = MotorParams::paper();
+        let plant = Plant::held_speed(motor, 30e-6, 0.0).unwrap();
+        let mut x = PlantState {
+            i_d: 2.0,
+            i_q: -3.0,
+            ..Default::default()
+        };
+        plant.step(&mut x, 7, 0.0);
+        let decay = (-motor.rs * 30e-6 / motor.ld).exp();
+        assert!((x.i_d - 2.0 * decay).abs() < 1e-14);
+        assert!((x.i_q + 3.0 * decay).abs() < 1e-14);
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let m = MotorParams::paper();
+        assert!(Plant::free(m, 0.0, 4).is_err());
+        assert!(Plant::free(m, 30e-6, 0).is_err());
+        assert!(Plant::held_speed(m, 30e-6, f64::NAN).is_err());
+        assert!(Plant::free(MotorParams { ld: -1.0, ..m }, 30e-6, 4).is_err());
+    }
+}

@@ -1,0 +1,312 @@
+//! The closed loop: a speed step is reached and held, batches equal lone runs bit for bit
+//! (lock-step lanes and threads change nothing), and bad inputs are refused.
+
+use pmsm_fcs_core::{Controller, ControllerConfig, Eso, MotorParams, SpeedPi, Strategy};
+use pmsm_fcs_sim::{
+    simulate, simulate_batch, Drive, Inputs, Plant, PlantState, Sensors, SimError, SpeedLoop, Trace,
+};
+
+const TS: f64 = 30e-6;
+const DIV: usize = 10;
+
+/// Owned output arrays for one drive.
+#[derive(Clone, Debug, PartialEq)]
+struct Log {
+    f: [Vec<f64>; 10],
+    state: Vec<u8>,
+    evaluations: Vec<u32>,
+    limited: Vec<bool>,
+    fault: Vec<bool>,
+}
+
+impl Log {
+    fn new(k: usize) -> Self {
+        Self {
+            // A sentinel that no run writes, comparable with ==.
+            f: std::array::from_fn(|_| vec![-7.25; k]),
+            state: vec![99; k],
+            evaluations: vec![0; k],
+            limited: vec![true; k],
+            fault: vec![true; k],
+        }
+    }
+
+    fn trace(&mut self) -> Trace<'_> {
+        let [i_d, i_q, w_m, theta_e, i_a, i_b, i_c, t_e, i_d_ref, i_q_ref] = &mut self.f;
+        Trace {
+            i_d,
+            i_q,
+            w_m,
+            theta_e,
+            i_a,
+            i_b,
+            i_c,
+            t_e,
+            i_d_ref,
+            i_q_ref,
+            state: &mut self.state,
+            evaluations: &mut self.evaluations,
+            limited: &mut self.limited,
+            fault: &mut self.fault,
+        }
+    }
+
+    fn bits(&self) -> Vec<Vec<u64>> {
+        self.f
+            .iter()
+            .map(|v| v.iter().map(|x| x.to_bits()).collect())
+            .collect()
+    }
+}
+
+fn controller(strategy: Strategy, horizon: usize) -> Controller {
+    let config = ControllerConfig {
+        strategy,
+        horizon,
+        ..ControllerConfig::paper_im()
+    };
+    Controller::new(MotorParams::paper(), config).unwrap()
+}
+
+fn pi() -> SpeedLoop {
+    let m = MotorParams::paper();
+    SpeedLoop::Pi(
+        SpeedPi::from_bandwidth(&m, DIV as f64 * TS, std::f64::consts::TAU * 20.0).unwrap(),
+    )
+}
+
+fn eso() -> SpeedLoop {
+    let m = MotorParams::paper();
+    SpeedLoop::Eso(Eso::paper(&m, DIV as f64 * TS, std::f64::consts::TAU * 20.0).unwrap())
+}
+
+fn free_drive(motor: MotorParams, speed_loop: SpeedLoop) -> Drive {
+    Drive {
+        plant: Plant::free(motor, TS, 4).unwrap(),
+        speed_loop,
+        x0: PlantState::default(),
+    }
+}
+
+#[test]
+fn pi_loop_reaches_and_holds_1000_rpm_inside_the_current_limit() {
+    let k = 10_000; // 0.3 s
+    let w = 1000.0 * std::f64::consts::TAU / 60.0;
+    let (w_ref, t_load, iq) = (vec![w; k], vec![2.0; k], vec![0.0; k]);
+    let inputs = Inputs {
+        w_ref: &w_ref,
+        t_load: &t_load,
+        i_q_ref: &iq,
+        sensors: None,
+    };
+    let mut log = Log::new(k);
+    let ctrl = controller(Strategy::Im, 2);
+    let drive = free_drive(MotorParams::paper(), pi());
+    let end = simulate(&ctrl, DIV, drive, &inputs, &mut log.trace()).unwrap();
+    let [i_d, i_q, w_m, ..] = &log.f;
+    // Last 0.1 s: within 1 % of the reference.
+    let tail = &w_m[k - k / 3..];
+    let worst = tail.iter().map(|x| (x - w).abs()).fold(0.0, f64::max);
+    assert!(worst < 0.01 * w, "speed error {worst} rad/s");
+    // The sampled currents stay within i_max plus one period's ripple (~1 A here).
+    let peak = i_d.iter().chain(i_q).map(|x| x.abs()).fold(0.0, f64::max);
+    assert!(peak < 11.0, "peak current {peak} A");
+    assert!(
+        log.evaluations.iter().all(|&e| e == 24),
+        "IM-2 evaluates 8 + 16"
+    );
+    assert!(!log.fault.iter().any(|&f| f));
+    assert_eq!(log.state[0], 0, "u(0) = V0");
+    // The finish state is the plant one period after the last logged sample.
+    assert_ne!(end.state.w_m, w_m[k - 1]);
+    assert!((end.state.w_m - w_m[k - 1]).abs() < 0.1);
+}
+
+#[test]
+fn the_state_logged_is_the_decision_of_the_period_before() {
+    // With lambda_sw = 0 and a constant reference, deciding again from the logged true
+    // state, reference and u(k) reproduces u(k+1): the one-period delay.
+    let k = 400;
+    let (w_ref, t_load, iq) = (vec![100.0; k], vec![0.0; k], vec![0.0; k]);
+    let inputs = Inputs {
+        w_ref: &w_ref,
+        t_load: &t_load,
+        i_q_ref: &iq,
+        sensors: None,
+    };
+    let ctrl = controller(Strategy::Single, 1);
+    let mut log = Log::new(k);
+    simulate(
+        &ctrl,
+        DIV,
+        free_drive(MotorParams::paper(), pi()),
+        &inputs,
+        &mut log.trace(),
+    )
+    .unwrap();
+    for j in 0..k - 1 {
+        let d = ctrl
+            .decide(&pmsm_fcs_core::Measurement {
+                i_d: log.f[0][j],
+                i_q: log.f[1][j],
+                theta_e: log.f[3][j],
+                w_e: 4.0 * log.f[2][j],
+                i_d_ref: log.f[8][j],
+                i_q_ref: log.f[9][j],
+                applied: log.state[j],
+            })
+            .unwrap();
+        assert_eq!(d.state, log.state[j + 1], "period {j}");
+    }
+}
+
+#[test]
+fn batch_lanes_and_threads_equal_lone_runs_bit_for_bit() {
+    // Six drives (one lock-step group of four and two lone ones), different plants,
+    // speed loops, references and noise; threads 1, 2 and 3.
+    let k = 1500;
+    let base = MotorParams::paper();
+    let motors: Vec<MotorParams> = (0..6)
+        .map(|i| MotorParams {
+            rs: base.rs * (1.0 + 0.1 * i as f64),
+            lq: base.lq * (1.0 + 0.05 * i as f64),
+            j: base.j * (1.0 + 0.5 * i as f64),
+            ..base
+        })
+        .collect();
+    let loops = [pi(), eso(), pi(), SpeedLoop::Profile, eso(), pi()];
+    let w_refs: Vec<Vec<f64>> = (0..6).map(|i| vec![50.0 + 20.0 * i as f64; k]).collect();
+    let t_load: Vec<f64> = (0..k).map(|j| if j > k / 2 { 1.5 } else { 0.0 }).collect();
+    let iq = vec![3.0; k];
+    let noise: Vec<f64> = (0..5 * k)
+        .map(|j| 1e-3 * ((j * 7919 % 101) as f64 - 50.0))
+        .collect();
+    let inputs: Vec<Inputs> = (0..6)
+        .map(|i| Inputs {
+            w_ref: &w_refs[i],
+            t_load: &t_load,
+            i_q_ref: &iq,
+            sensors: (i % 3 == 1).then_some(Sensors {
+                noise: &noise,
+                current_offset: [0.01, 0.0, -0.02],
+            }),
+        })
+        .collect();
+    let drives: Vec<Drive> = (0..6).map(|i| free_drive(motors[i], loops[i])).collect();
+    let ctrl = controller(Strategy::Im, 2);
+    let lone: Vec<Log> = (0..6)
+        .map(|i| {
+            let mut log = Log::new(k);
+            simulate(&ctrl, DIV, drives[i], &inputs[i], &mut log.trace()).unwrap();
+            log
+        })
+        .collect();
+    for threads in [1, 2, 3] {
+        let mut logs: Vec<Log> = (0..6).map(|_| Log::new(k)).collect();
+        let traces = logs.iter_mut().map(|l| l.trace()).collect();
+        let ends = simulate_batch(&ctrl, DIV, &drives, &inputs, traces, threads).unwrap();
+        assert_eq!(ends.len(), 6);
+        for (i, (a, b)) in lone.iter().zip(&logs).enumerate() {
+            assert_eq!(a.bits(), b.bits(), "drive {i}, {threads} threads");
+            assert_eq!(a.state, b.state);
+            assert_eq!((&a.evaluations, &a.limited), (&b.evaluations, &b.limited));
+        }
+    }
+    // The drives differ from each other (the comparison is not of six copies).
+    assert_ne!(lone[0].state, lone[2].state);
+}
+
+#[test]
+fn held_speed_keeps_the_speed_and_ignores_the_load() {
+    let k = 300;
+    let w = 80.0;
+    let (w_ref, t_load, iq) = (vec![0.0; k], vec![5.0; k], vec![4.0; k]);
+    let inputs = Inputs {
+        w_ref: &w_ref,
+        t_load: &t_load,
+        i_q_ref: &iq,
+        sensors: None,
+    };
+    let drive = Drive {
+        plant: Plant::held_speed(MotorParams::paper(), TS, w).unwrap(),
+        speed_loop: SpeedLoop::Profile,
+        x0: PlantState {
+            w_m: 1234.0, // replaced by the imposed speed
+            ..Default::default()
+        },
+    };
+    let mut log = Log::new(k);
+    simulate(
+        &controller(Strategy::Full, 2),
+        DIV,
+        drive,
+        &inputs,
+        &mut log.trace(),
+    )
+    .unwrap();
+    assert!(log.f[2].iter().all(|&x| x == w));
+    assert!(log.f[9].iter().all(|&x| x == 4.0), "iq* from the profile");
+    let tail_iq = &log.f[1][k / 2..];
+    assert!(
+        tail_iq.iter().all(|x| (x - 4.0).abs() < 1.0),
+        "i_q tracks 4 A"
+    );
+}
+
+#[test]
+fn bad_inputs_are_refused_before_anything_runs() {
+    let k = 50;
+    let ok = vec![0.0; k];
+    let short = vec![0.0; k - 1];
+    let mut bad = vec![0.0; k];
+    bad[7] = f64::NAN;
+    let ctrl = controller(Strategy::Single, 1);
+    let drive = free_drive(MotorParams::paper(), pi());
+    let run = |w_ref: &[f64], t_load: &[f64], div: usize, log: &mut Log| {
+        let inputs = Inputs {
+            w_ref,
+            t_load,
+            i_q_ref: &ok,
+            sensors: None,
+        };
+        simulate(&ctrl, div, drive, &inputs, &mut log.trace())
+    };
+    let mut log = Log::new(k);
+    let e = run(&short, &ok, DIV, &mut log).unwrap_err();
+    assert_eq!(
+        e,
+        SimError::Length {
+            name: "w_ref",
+            len: k - 1,
+            expected: k
+        }
+    );
+    let e = run(&ok, &bad, DIV, &mut log).unwrap_err();
+    assert!(matches!(
+        e,
+        SimError::NonFinite {
+            name: "t_load",
+            index: 7,
+            ..
+        }
+    ));
+    assert!(e.to_string().contains("t_load[7] = NaN"));
+    let e = run(&ok, &ok, 0, &mut log).unwrap_err();
+    assert!(e.to_string().contains("speed_divider"));
+    assert_eq!(log, Log::new(k), "nothing was written");
+    let mut empty = Log::new(0);
+    assert_eq!(run(&[], &[], DIV, &mut empty).unwrap_err(), SimError::Empty);
+
+    // In a batch, the lowest-numbered bad drive is reported, and nothing runs.
+    let inputs = [(&ok, &ok), (&ok, &bad), (&short, &ok)].map(|(w, t)| Inputs {
+        w_ref: w,
+        t_load: t,
+        i_q_ref: &ok,
+        sensors: None,
+    });
+    let mut logs: Vec<Log> = (0..3).map(|_| Log::new(k)).collect();
+    let traces = logs.iter_mut().map(|l| l.trace()).collect();
+    let e = simulate_batch(&ctrl, DIV, &[drive; 3], &inputs, traces, 2).unwrap_err();
+    assert_eq!(e.0, 1);
+    assert!(logs.iter().all(|l| *l == Log::new(k)));
+}
