@@ -7,6 +7,7 @@ mod errors;
 mod params;
 mod sim;
 mod speed;
+mod timing;
 
 use pyo3::prelude::*;
 
@@ -21,5 +22,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<speed::Eso>()?;
     m.add_function(wrap_pyfunction!(sim::simulate_closed_loop, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate_closed_loop_batch, m)?)?;
+    timing::register(m)?;
     Ok(())
 }
