@@ -1,0 +1,155 @@
+"""Closed-loop speed: the Python loop (pmsm_fcs.simulation) against the Rust loop (engine).
+
+Periods of control simulated per second of wall time, per strategy, measured side by side in
+one run (medians of ``--reps`` repetitions):
+
+- one drive: ``simulation.run`` vs ``engine.run_rust``;
+- a batch of ``--batch`` drives (default 1024): ``simulation.run_batch`` vs
+  ``engine.run_rust_batch`` (drive-periods per second), and, to show where the time goes,
+  the Rust call alone (``_core.simulate_closed_loop_batch`` on arrays prepared beforehand,
+  without building Results).
+
+Every figure is end to end from ``SimConfig`` to ``Results`` unless named "core". The
+workload: the paper's motor at 1000 rpm (flying start), PI speed loop, a 2 N m load step
+half-way, 30 us. Targets of issue 3: one drive >= 150,000 periods/s, batch of 1024 >=
+5,000,000 drive-periods/s on 2 cores. The machine's load average is printed, because other
+processes on the same cores lower every figure.
+
+Run: ``python benches/engine_speed.py [--quick] [--reps 3] [--json FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from functools import partial
+from typing import Any, Callable
+
+import numpy as np
+
+import pmsm_fcs as pf
+from pmsm_fcs import _core
+from pmsm_fcs.engine import run_rust, run_rust_batch
+from pmsm_fcs.simulation import SimConfig, Steps, rpm_to_rad_s, run, run_batch, sample_profile
+
+STRATEGIES = (("single", 1), ("im", 2), ("full", 2))
+TARGET_ONE = 150_000
+TARGET_BATCH = 5_000_000
+
+
+def workload(strategy: str, horizon: int, n_periods: int, ts: float = 30e-6) -> SimConfig:
+    w = rpm_to_rad_s(1000.0)
+    t_end = n_periods * ts
+    return SimConfig(
+        motor=pf.MotorParams.paper(),
+        ts=ts,
+        strategy=strategy,
+        horizon=horizon,
+        w_ref=w,
+        w_m0=w,
+        t_load=Steps(0.0, ((t_end / 2, 2.0),)),
+        t_end=t_end,
+    )
+
+
+def median_rate(fn: Callable[[], Any], work: int, reps: int) -> float:
+    """Median of ``work / seconds`` over ``reps`` calls (after one untimed warm-up)."""
+    fn()
+    rates = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        fn()
+        rates.append(work / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def core_batch_call(configs: list[SimConfig]) -> Callable[[], Any]:
+    """The Rust batch call alone, on arrays prepared here (not timed)."""
+    first = configs[0]
+    t = np.arange(first.n_periods) * first.ts
+    rows = [
+        np.stack([sample_profile(getattr(c, name), t, name) for c in configs])
+        for name in ("w_ref", "t_load", "i_q_ref")
+    ]
+    ctrl = first.controller()
+    motors = [c.motor for c in configs]
+    x0 = np.array([[c.i_d0, c.i_q0, c.w_m0, c.theta_e0] for c in configs])
+
+    def call() -> Any:
+        loops = [c.speed_controller() for c in configs]
+        return _core.simulate_closed_loop_batch(ctrl, motors, loops, *rows, x0=x0)
+
+    return call
+
+
+def measure(args: argparse.Namespace) -> list[dict[str, Any]]:
+    k_py, k_rs = (600, 6000) if args.quick else (3333, 33333)
+    k_py_batch, k_rs_batch = (30, 300) if args.quick else (200, 3333)
+    b = args.batch
+    rows = []
+    for strategy, horizon in STRATEGIES:
+        one_py, one_rs = workload(strategy, horizon, k_py), workload(strategy, horizon, k_rs)
+        batch_py = [workload(strategy, horizon, k_py_batch)] * b
+        batch_rs = [workload(strategy, horizon, k_rs_batch)] * b
+        row = {
+            "strategy": f"{strategy}-{horizon}",
+            "one_python": median_rate(partial(run, one_py), k_py, args.reps),
+            "one_rust": median_rate(partial(run_rust, one_rs), k_rs, args.reps),
+            "batch_python": median_rate(partial(run_batch, batch_py), b * k_py_batch, args.reps),
+            "batch_rust": median_rate(partial(run_rust_batch, batch_rs), b * k_rs_batch, args.reps),
+            "batch_rust_core": median_rate(core_batch_call(batch_rs), b * k_rs_batch, args.reps),
+        }
+        rows.append(row)
+        print(f"  measured {row['strategy']}", flush=True)
+    return rows
+
+
+def report(rows: list[dict[str, Any]], args: argparse.Namespace) -> str:
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    lines = [
+        f"pmsm-fcs {pf.__version__}, {platform.processor() or platform.machine()}, "
+        f"{os.cpu_count()} CPUs, load average {load[0]:.2f} (1 min) before the run",
+        f"medians of {args.reps} repetitions; batch of {args.batch} drives, threads = CPUs",
+        "",
+        "strategy | one drive, periods/s              | batch, drive-periods/s",
+        "         | python     rust        ratio      | python     rust        ratio  rust core",
+    ]
+    for r in rows:
+        lines.append(
+            f"{r['strategy']:8} | {r['one_python']:>9,.0f}  {r['one_rust']:>10,.0f}  "
+            f"{r['one_rust'] / r['one_python']:>6.1f}x    | {r['batch_python']:>9,.0f}  "
+            f"{r['batch_rust']:>10,.0f}  {r['batch_rust'] / r['batch_python']:>6.1f}x "
+            f"{r['batch_rust_core']:>10,.0f}"
+        )
+    worst_one = min(r["one_rust"] for r in rows)
+    worst_batch = min(r["batch_rust"] for r in rows)
+    lines += [
+        "",
+        f"target one drive >= {TARGET_ONE:,}/s: slowest strategy {worst_one:,.0f}/s "
+        f"({'met' if worst_one >= TARGET_ONE else 'NOT met'})",
+        f"target batch >= {TARGET_BATCH:,}/s: slowest strategy {worst_batch:,.0f}/s end to end "
+        f"({'met' if worst_batch >= TARGET_BATCH else 'NOT met'})",
+    ]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="short runs (seconds)")
+    parser.add_argument("--reps", type=int, default=3, help="repetitions per figure")
+    parser.add_argument("--batch", type=int, default=1024, help="drives in the batch")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    args = parser.parse_args()
+    rows = measure(args)
+    print(report(rows, args))
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"reps": args.reps, "batch": args.batch, "rows": rows}, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
