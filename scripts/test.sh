@@ -15,8 +15,8 @@ python -m pip install -q -e ".[test]"
 echo "== cargo fmt / clippy"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -q -- -D warnings
-echo "== cargo test (core)"
-PROPTEST_CASES=${PROPTEST_CASES:-2000} cargo test -q -p pmsm-fcs-core
+echo "== cargo test (core, sim)"
+PROPTEST_CASES=${PROPTEST_CASES:-2000} cargo test -q -p pmsm-fcs-core -p pmsm-fcs-sim
 echo "== no_std build of the core"
 cargo build -q -p pmsm-fcs-core --no-default-features --lib
 echo "== ruff"

@@ -16,9 +16,10 @@ Examples
 
 from __future__ import annotations
 
-from . import errors, metrics, plant, reference, scenarios, simulation, transforms
+from . import engine, errors, metrics, plant, reference, scenarios, simulation, transforms
 from ._core import MAX_HORIZON, Controller, Decision, Eso, MotorParams, SpeedPi
 from ._core import __version__ as __version__
+from .engine import run_rust, run_rust_batch
 from .errors import (
     ArrayShapeError,
     ArrayTypeError,
@@ -49,12 +50,15 @@ __all__ = [
     "SpeedPi",
     "StateIndexError",
     "Steps",
+    "engine",
     "errors",
     "metrics",
     "plant",
     "reference",
     "run",
     "run_batch",
+    "run_rust",
+    "run_rust_batch",
     "scenarios",
     "simulate_open_loop",
     "simulation",
