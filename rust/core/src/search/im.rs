@@ -9,65 +9,116 @@
 //! Decided here where the paper is silent: a path through a node that breaks the current
 //! limit is infeasible, so its last-level values are `+inf` also under the terminal cost
 //! (otherwise a state that breaks the limit at k+1 could be applied).
+//!
+//! The kept nodes of a level are stored side by side (node n keeps its two at 2n, 2n + 1,
+//! so the descendants of the level-1 best fill the first half and those of the second best
+//! the second half), and the last level is evaluated for all of them at once
+//! ([`Tree::min_child_costs`]). The horizon is at most 4 (`Strategy::horizon_range`).
 
-use super::{finish, first_in_order, min, same_voltage_mask, Children, Counts, Decision, Tree};
+use super::{best_two, finish, min, Children, Counts, Decision, Tree};
 use crate::params::ImCost;
+use crate::switching::N_STATES;
 use nalgebra::Vector2;
 
-/// A kept node of the IM tree.
+/// The `N` kept nodes of one level, lane n being node n.
 #[derive(Clone, Copy, Debug)]
-struct Node {
-    i: Vector2<f64>,
-    state: usize,
-    /// 0: below the level-1 best, 1: below the level-1 second best.
-    branch: usize,
-    /// Stage costs summed from level 1 down to this node.
-    acc: f64,
+struct Nodes<const N: usize> {
+    i_d: [f64; N],
+    i_q: [f64; N],
+    state: [usize; N],
+    /// Stage costs summed from level 1 down to the node.
+    acc: [f64; N],
     /// No stage cost on the path so far broke the limit.
-    feasible: bool,
+    feasible: [bool; N],
 }
 
-const EMPTY: Node = Node {
-    i: Vector2::new(0.0, 0.0),
-    state: 0,
-    branch: 0,
-    acc: 0.0,
-    feasible: false,
-};
+impl<const N: usize> Nodes<N> {
+    fn new() -> Self {
+        Self {
+            i_d: [0.0; N],
+            i_q: [0.0; N],
+            state: [0; N],
+            acc: [0.0; N],
+            feasible: [true; N],
+        }
+    }
 
-/// Most nodes kept at one level: 2^(N-2) at level N-1 for N <= 5.
-const MAX_NODES: usize = 8;
-
-/// The best and the second best of `children` of a node in state `parent` (SPEC 5).
-#[inline(always)]
-fn best_two(children: &Children, parent: usize) -> [usize; 2] {
-    let first = first_in_order(&children.g, parent, 0);
-    let second = first_in_order(&children.g, parent, same_voltage_mask(first));
-    [first, second]
-}
-
-#[inline(always)]
-fn keep(parent: Option<&Node>, children: &Children, k: usize, branch: usize) -> Node {
-    let g = children.g[k];
-    let (acc, feasible) = match parent {
-        None => (g, g != f64::INFINITY),
-        Some(p) => (p.acc + g, p.feasible && g != f64::INFINITY),
-    };
-    Node {
-        i: Vector2::new(children.i_d[k], children.i_q[k]),
-        state: k,
-        branch,
-        acc,
-        feasible,
+    /// Keeps the best and second best of `children` (of a node in state `parent` whose
+    /// path has `acc` and `feasible`) as nodes `2 n` and `2 n + 1`.
+    #[inline(always)]
+    fn keep(&mut self, n: usize, children: &Children, parent: usize, acc: f64, feasible: bool) {
+        for (slot, k) in best_two(&children.g, parent).into_iter().enumerate() {
+            let g = children.g[k];
+            let m = 2 * n + slot;
+            self.i_d[m] = children.i_d[k];
+            self.i_q[m] = children.i_q[k];
+            self.state[m] = k;
+            self.acc[m] = acc + g;
+            self.feasible[m] = feasible & (g != f64::INFINITY);
+        }
     }
 }
 
-/// The IM decision at horizon `H` (2 or more).
+/// The `M = 2 N` nodes kept at step `level` below the `N` nodes of the step before.
+#[inline(always)]
+fn next_level<const H: usize, const N: usize, const M: usize>(
+    tree: &Tree<'_, H>,
+    nodes: &Nodes<N>,
+    level: usize,
+    counts: &mut Counts,
+) -> Nodes<M> {
+    let mut next = Nodes::<M>::new();
+    for n in 0..N {
+        let i = Vector2::new(nodes.i_d[n], nodes.i_q[n]);
+        let children = tree.expand(i, nodes.state[n], level, counts);
+        next.keep(
+            n,
+            &children,
+            nodes.state[n],
+            nodes.acc[n],
+            nodes.feasible[n],
+        );
+    }
+    next
+}
+
+/// The smallest value in each branch, from the `N` nodes of step H - 1: the first half
+/// descends from the level-1 best, the second half from the second best.
 ///
-/// At the last level a node's contribution `min_j v_j` is formed without a per-child
-/// sum: under the terminal cost `v_j = g_j` (or `+inf` on an infeasible path), and under
-/// the accumulated cost `min_j (acc + g_j) = acc + min_j g_j` exactly (rounding is
-/// monotone).
+/// A node's value `min_j v_j` is formed without a per-child sum: under the terminal cost
+/// `v_j = g_j` (or `+inf` on an infeasible path), and under the accumulated cost
+/// `min_j (acc + g_j) = acc + min_j g_j` exactly (rounding is monotone).
+#[inline(always)]
+fn branch_minima<const H: usize, const N: usize>(
+    tree: &Tree<'_, H>,
+    nodes: &Nodes<N>,
+    im_cost: ImCost,
+    counts: &mut Counts,
+) -> [f64; 2] {
+    let mut m = [0.0; N];
+    if N == N_STATES {
+        // Eight nodes: in two groups of four (registers).
+        let a = |x: &[f64; N]| -> [f64; N_STATES] { core::array::from_fn(|n| x[n]) };
+        let s: [usize; N_STATES] = core::array::from_fn(|n| nodes.state[n]);
+        let m8 = tree.min_child_costs_8(&a(&nodes.i_d), &a(&nodes.i_q), &s, H, counts);
+        m.copy_from_slice(&m8[..N]);
+    } else {
+        m = tree.min_child_costs::<N>(&nodes.i_d, &nodes.i_q, &nodes.state, H, counts);
+    }
+    let mut branch_min = [f64::INFINITY; 2];
+    for (n, &m_n) in m.iter().enumerate() {
+        let v = match im_cost {
+            ImCost::Terminal if nodes.feasible[n] => m_n,
+            ImCost::Terminal => f64::INFINITY,
+            ImCost::Accumulated => nodes.acc[n] + m_n,
+        };
+        let b = (2 * n >= N) as usize;
+        branch_min[b] = min(branch_min[b], v);
+    }
+    branch_min
+}
+
+/// The IM decision at horizon `H` (2, 3 or 4).
 pub fn decide_im<const H: usize>(
     tree: &Tree<'_, H>,
     i1: Vector2<f64>,
@@ -76,41 +127,24 @@ pub fn decide_im<const H: usize>(
 ) -> Decision {
     let mut counts = Counts::default();
     let level1 = tree.expand(i1, applied, 1, &mut counts);
-    let kept = best_two(&level1, applied);
-    let mut nodes = [EMPTY; MAX_NODES];
-    nodes[0] = keep(None, &level1, kept[0], 0);
-    nodes[1] = keep(None, &level1, kept[1], 1);
-    let mut n_nodes = 2;
-    let mut branch_min = [f64::INFINITY; 2];
-    for level in 2..=H {
-        if level == H {
-            for node in &nodes[..n_nodes] {
-                let m = tree.min_child_cost(node.i, node.state, level, &mut counts);
-                let v = match im_cost {
-                    ImCost::Terminal if node.feasible => m,
-                    ImCost::Terminal => f64::INFINITY,
-                    ImCost::Accumulated => node.acc + m,
-                };
-                branch_min[node.branch] = min(branch_min[node.branch], v);
-            }
-        } else {
-            let mut next = [EMPTY; MAX_NODES];
-            let mut n_next = 0;
-            for node in &nodes[..n_nodes] {
-                let children = tree.expand(node.i, node.state, level, &mut counts);
-                for k in best_two(&children, node.state) {
-                    next[n_next] = keep(Some(node), &children, k, node.branch);
-                    n_next += 1;
-                }
-            }
-            nodes = next;
-            n_nodes = n_next;
+    let mut kept = Nodes::<2>::new();
+    kept.keep(0, &level1, applied, 0.0, true);
+    let branch_min = match H {
+        0..=2 => branch_minima(tree, &kept, im_cost, &mut counts),
+        3 => {
+            let level2 = next_level::<H, 2, 4>(tree, &kept, 2, &mut counts);
+            branch_minima(tree, &level2, im_cost, &mut counts)
         }
-    }
+        _ => {
+            let level2 = next_level::<H, 2, 4>(tree, &kept, 2, &mut counts);
+            let level3 = next_level::<H, 4, 8>(tree, &level2, 3, &mut counts);
+            branch_minima(tree, &level3, im_cost, &mut counts)
+        }
+    };
     let (state, cost) = if branch_min[0] <= branch_min[1] {
-        (kept[0], branch_min[0])
+        (kept.state[0], branch_min[0])
     } else {
-        (kept[1], branch_min[1])
+        (kept.state[1], branch_min[1])
     };
     finish(&level1, applied, state, cost, counts, H)
 }

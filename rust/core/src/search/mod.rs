@@ -210,30 +210,99 @@ pub fn precedes(a: (f64, u32, usize), b: (f64, u32, usize)) -> bool {
 
 /// `FIRST[parent][mask]`: the state in `mask` (bit j = state j) with the fewest leg
 /// transitions from `parent`, the lower index on a tie; 0 for an empty mask.
-const FIRST: [[u8; 256]; N_STATES] = first_table();
+const FIRST: [[u8; 256]; N_STATES] = order_table(false);
+/// `SECOND[parent][mask]`: the state after `FIRST[parent][mask]` in the same order (for a
+/// mask of at least two states; 0 otherwise).
+const SECOND: [[u8; 256]; N_STATES] = order_table(true);
 
-const fn first_table() -> [[u8; 256]; N_STATES] {
+/// The first (or, with `second`, the second) state of each mask in the order of fewer
+/// transitions from the parent, then lower index.
+const fn order_table(second: bool) -> [[u8; 256]; N_STATES] {
     let mut t = [[0u8; 256]; N_STATES];
     let mut parent = 0;
     while parent < N_STATES {
         let mut mask = 1;
         while mask < 256 {
-            let mut best = N_STATES;
-            let mut j = 0;
-            while j < N_STATES {
-                if (mask >> j) & 1 == 1
-                    && (best == N_STATES || TRANSITIONS[parent][j] < TRANSITIONS[parent][best])
-                {
-                    best = j;
-                }
-                j += 1;
-            }
-            t[parent][mask] = best as u8;
+            let first = first_of(parent, mask);
+            t[parent][mask] = if !second {
+                first as u8
+            } else if mask & !(1 << first) != 0 {
+                first_of(parent, mask & !(1 << first)) as u8
+            } else {
+                0
+            };
             mask += 1;
         }
         parent += 1;
     }
     t
+}
+
+const fn first_of(parent: usize, mask: usize) -> usize {
+    let mut best = N_STATES;
+    let mut j = 0;
+    while j < N_STATES {
+        if (mask >> j) & 1 == 1
+            && (best == N_STATES || TRANSITIONS[parent][j] < TRANSITIONS[parent][best])
+        {
+            best = j;
+        }
+        j += 1;
+    }
+    best
+}
+
+/// The mask of the candidates whose key equals `m`.
+#[inline(always)]
+fn equal_mask(key: &[f64; N_STATES], m: f64) -> u8 {
+    let mut mask = 0u8;
+    for (j, &k) in key.iter().enumerate() {
+        mask |= ((k == m) as u8) << j;
+    }
+    mask
+}
+
+/// `key` with the candidates in `mask` set to `+inf`.
+#[inline(always)]
+fn without(key: &[f64; N_STATES], mask: u8) -> [f64; N_STATES] {
+    core::array::from_fn(|j| {
+        if (mask >> j) & 1 == 0 {
+            key[j]
+        } else {
+            f64::INFINITY
+        }
+    })
+}
+
+/// The best and the second best of eight candidates with costs `g` (SPEC 5): the first
+/// two in the order of SPEC 4, the second one restricted to a voltage other than the
+/// first's. The same pair as [`first_in_order`] twice, the second call skipping
+/// [`same_voltage_mask`] of the first, but computed without waiting for the first:
+///
+/// - if the best is a zero vector, the second best is the best active vector (1 to 6);
+/// - otherwise it is the second of the whole order: the second of the candidates tied at
+///   the smallest cost if there are several, else the first at the next cost.
+#[inline(always)]
+pub fn best_two(g: &[f64; N_STATES], parent: usize) -> [usize; 2] {
+    const ZERO: u8 = 0b1000_0001;
+    let row_first = &FIRST[parent];
+    let m1 = min8(g);
+    let at_m1 = equal_mask(g, m1);
+    let first = row_first[at_m1 as usize] as usize;
+    let m_active = min8(&without(g, ZERO));
+    let best_active = row_first[(equal_mask(g, m_active) & !ZERO) as usize] as usize;
+    let m2 = min8(&without(g, at_m1));
+    let next = if at_m1.count_ones() >= 2 {
+        SECOND[parent][at_m1 as usize]
+    } else {
+        row_first[(equal_mask(g, m2) & !at_m1) as usize]
+    } as usize;
+    let second = if is_zero_vector(first) {
+        best_active
+    } else {
+        next
+    };
+    [first, second]
 }
 
 /// The first of the eight candidates in the order of SPEC 4 ([`precedes`]), ranked by
@@ -254,11 +323,7 @@ pub fn first_in_order(key: &[f64; N_STATES], parent: usize, skip: u8) -> usize {
         };
     }
     let m = min8(&open_key);
-    let mut mask = 0u8;
-    for (j, &k) in key.iter().enumerate() {
-        mask |= ((k == m) as u8) << j;
-    }
-    FIRST[parent][(mask & !skip) as usize] as usize
+    FIRST[parent][(equal_mask(key, m) & !skip) as usize] as usize
 }
 
 /// The states applying the same voltage as `j` (itself, or both zero vectors), as a mask.
@@ -303,5 +368,56 @@ pub fn finish(
         horizon: horizon as u8,
         limited,
         fault: false,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::switching::{same_voltage, transitions};
+
+    /// The candidate order of SPEC 4 by a plain scan with [`precedes`] (the definition).
+    fn first_by_scan(key: &[f64; N_STATES], parent: usize, skip: impl Fn(usize) -> bool) -> usize {
+        let mut best: Option<usize> = None;
+        for j in 0..N_STATES {
+            if skip(j) {
+                continue;
+            }
+            let k = (key[j], transitions(parent, j), j);
+            if best.is_none_or(|b| precedes(k, (key[b], transitions(parent, b), b))) {
+                best = Some(j);
+            }
+        }
+        best.unwrap()
+    }
+
+    #[test]
+    fn first_in_order_and_best_two_follow_the_definition() {
+        // Keys from a small set, so that ties (also at +inf) are the rule, for every
+        // parent: 8^8 combinations sampled deterministically.
+        let values = [0.0, 1.0, 2.5, f64::INFINITY];
+        let mut seed = 0x1234_5678_9ABC_DEF1_u64;
+        for _ in 0..200_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let key: [f64; N_STATES] =
+                core::array::from_fn(|j| values[((seed >> (4 * j)) & 3) as usize]);
+            let parent = ((seed >> 40) & 7) as usize;
+            let first = first_by_scan(&key, parent, |_| false);
+            assert_eq!(
+                first_in_order(&key, parent, 0),
+                first,
+                "{key:?} from {parent}"
+            );
+            let second = first_by_scan(&key, parent, |j| same_voltage(j, first));
+            assert_eq!(
+                best_two(&key, parent),
+                [first, second],
+                "{key:?} from {parent}"
+            );
+            let skip = same_voltage_mask(first);
+            assert_eq!(first_in_order(&key, parent, skip), second);
+        }
     }
 }
