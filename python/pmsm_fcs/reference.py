@@ -2,8 +2,9 @@
 
 Same names and signatures as the compiled API (:class:`Controller`, :class:`SpeedPi`,
 :class:`Eso`, :class:`MotorParams`), no numpy and no Rust. Every arithmetic operation is
-done in the order the Rust core does it, so that decisions and costs agree bit for bit
-(``math.sin``/``math.cos`` are the platform libm that the Rust ``std`` build calls too).
+done in the order the Rust core does it, so that decisions and costs agree bit for bit;
+that includes the sine and cosine, which both compute with :func:`sin_cos` (fdlibm's
+algorithm written out, ``rust/core/src/math.rs``) rather than with the platform's libm.
 
 References
 ----------
@@ -25,6 +26,68 @@ HORIZONS = {"single": (1, 1), "full": (1, 4), "im": (2, 4)}
 DEFAULT_HORIZON = {"single": 1, "full": 2, "im": 2}
 PAPER_B1 = 1200.0
 PAPER_B2 = 4000.0
+
+
+# -- sine and cosine, operation by operation as rust/core/src/math.rs computes them -------
+_INV_PIO2 = 6.36619772367581382433e-01
+_PIO2_1 = 1.57079632673412561417e00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_2T = 2.02226624879595063154e-21
+_ROUND = 6755399441055744.0  # 1.5 * 2**52: x + ROUND - ROUND rounds x to an integer
+_REDUCE_LIMIT = 1048576.0
+_NO_REDUCTION = math.pi / 4.0
+_S1 = -1.66666666666666324348e-01
+_S2 = 8.33333333332248946124e-03
+_S3 = -1.98412698298579493134e-04
+_S4 = 2.75573137070700676789e-06
+_S5 = -2.50507602534068634195e-08
+_S6 = 1.58969099521155010221e-10
+_C1 = 4.16666666666666019037e-02
+_C2 = -1.38888888888741095749e-03
+_C3 = 2.48015872894767294178e-05
+_C4 = -2.75573143513906633035e-07
+_C5 = 2.08757232129817482790e-09
+_C6 = -1.13596475577881948265e-11
+
+
+def _kernel(r: float) -> tuple[float, float]:
+    """``(sin r, cos r)`` for ``|r| <= pi/4``: fdlibm's kernel polynomials, zero tail."""
+    z = r * r
+    w = z * z
+    v = z * r
+    ps = _S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))
+    sin = r + v * (_S1 + z * ps)
+    pc = z * (_C1 + z * (_C2 + z * _C3)) + w * w * (_C4 + z * (_C5 + z * _C6))
+    hz = 0.5 * z
+    one_hz = 1.0 - hz
+    cos = one_hz + (((1.0 - one_hz) - hz) + z * pc)
+    return sin, cos
+
+
+def sin_cos(x: float) -> tuple[float, float]:
+    """``(sin x, cos x)``, the same bits as the Rust core's ``math::sin_cos``.
+
+    fdlibm's method: a Cody-Waite reduction by pi/2 with a three-part constant, then the
+    kernel polynomials on [-pi/4, pi/4]; within 2 ulp of the correctly rounded result
+    for ``|x| < 2**20`` (tested in Rust). Larger ``x`` use ``math.sin`` and ``math.cos``, as
+    the core does; a non-finite ``x`` gives NaNs (the core's, where ``math`` would raise).
+    """
+    if abs(x) <= _NO_REDUCTION:
+        return _kernel(x)
+    if not abs(x) < _REDUCE_LIMIT:
+        if not math.isfinite(x):
+            return math.nan, math.nan
+        return math.sin(x), math.cos(x)
+    k = (x * _INV_PIO2 + _ROUND) - _ROUND
+    s, c = _kernel(((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_2T)
+    q = int(k) & 3
+    if q == 0:
+        return s, c
+    if q == 1:
+        return c, -s
+    if q == 2:
+        return -s, -c
+    return -c, s
 
 
 def _positive(name: str, value: float) -> None:
@@ -238,16 +301,16 @@ class Controller:
         self._c_q = -(self._ld_h * w_e)
         self._f_q = self._psi_h * w_e
         self._ref = (i_d_ref, i_q_ref)
-        sin_t, cos_t = math.sin(theta_e), math.cos(theta_e)
+        sin_t, cos_t = sin_cos(theta_e)
         # Delay compensation: u(k) rotated with theta_e(k) (SPEC 3).
         fd, fq = self._free(i_d, i_q)
         ud, uq = self._input(applied, cos_t, sin_t)
         i1 = (fd + ud, fq + uq)
         # Step n rotated with theta_e + (n + offset) w_e Ts, by successive rotations.
         delta = w_e * self.ts
-        sd, cd = math.sin(delta), math.cos(delta)
+        sd, cd = sin_cos(delta)
         d1 = (1.0 + self.angle_offset) * delta
-        s1, c1 = math.sin(d1), math.cos(d1)
+        s1, c1 = sin_cos(d1)
         c = cos_t * c1 - sin_t * s1
         s = sin_t * c1 + cos_t * s1
         self._inputs = []
