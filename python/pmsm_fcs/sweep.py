@@ -1,0 +1,378 @@
+"""Many independent runs through an executor: one process, local processes, or Dask.
+
+A sweep is a list of :class:`Task` s, each a module-level function and one picklable
+argument (typically a frozen dataclass holding a :class:`~pmsm_fcs.simulation.SimConfig`
+with :class:`~pmsm_fcs.simulation.Steps` profiles). :func:`run` hands them to an
+:class:`Executor` and returns the results in task order, with a tqdm progress bar:
+
+- :class:`SerialExecutor`: in this process, one after the other (``workers=1``);
+- :class:`ProcessExecutor`: local processes (``concurrent.futures.ProcessPoolExecutor``,
+  ``os.cpu_count()`` workers by default);
+- :class:`DaskExecutor`: a Dask distributed cluster at a scheduler address
+  (``tcp://host:port``); needs the optional dependency ``dask[distributed]``
+  (``pip install 'pmsm-fcs[dask]'``), imported only when asked for. Every worker must have
+  the same pmsm-fcs installed.
+
+The functions are pickled by reference and the arguments by value, and a task's result
+depends on its argument only (simulations are deterministic, their noise is seeded by the
+configuration), so a sweep gives identical results whichever executor ran it and in
+whatever order the tasks finished.
+
+:func:`simulate` is the simulation a task should call: the closed loop in Rust
+(:func:`pmsm_fcs.engine.run_rust`) when the compiled module has it, else the Python loop
+(:func:`pmsm_fcs.simulation.run`); both return the same :class:`~pmsm_fcs.simulation.Results`.
+"""
+
+from __future__ import annotations
+
+import os
+from abc import ABC, abstractmethod
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any, Callable, Optional
+
+from .errors import ParameterError
+
+#: Simulation engines :func:`simulate` knows.
+ENGINES = ("auto", "rust", "python")
+
+
+@dataclass(frozen=True)
+class Task:
+    """One unit of work: ``fn(arg)``.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (so that it pickles by reference).
+    arg : object
+        Its only argument; must pickle.
+    cost : float
+        Relative cost estimate; the executors start the dearest tasks first, so that two
+        workers do not wait on one long task at the end.
+    label : str
+        Names the task in error messages.
+    """
+
+    fn: Callable[[Any], Any]
+    arg: Any
+    cost: float = 1.0
+    label: str = ""
+
+
+def call(task: Task) -> Any:
+    """Run one task (the function the executors ship to their workers)."""
+    return task.fn(task.arg)
+
+
+class Executor(ABC):
+    """Runs tasks; :meth:`imap` yields ``(index, result)`` as tasks finish."""
+
+    #: Short description for reports ("serial", "4 local processes", "dask at ...").
+    description: str = ""
+
+    @abstractmethod
+    def imap(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Any]]:
+        """Run ``tasks``; yield ``(index into tasks, result)`` in completion order."""
+
+    def close(self) -> None:  # noqa: B027 (optional hook: most executors hold nothing)
+        """Release workers or connections (idempotent)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def _order(tasks: Sequence[Task]) -> list[int]:
+    """Submission order: dearest first, ties in task order."""
+    return sorted(range(len(tasks)), key=lambda i: (-tasks[i].cost, i))
+
+
+def _failed(task: Task, exc: BaseException) -> RuntimeError:
+    return RuntimeError(f"sweep task {task.label or task.fn.__name__!r} failed: {exc!r}")
+
+
+class SerialExecutor(Executor):
+    """Everything in this process, in task order (no pickling)."""
+
+    description = "serial (1 process)"
+
+    def imap(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Any]]:
+        for i, task in enumerate(tasks):
+            yield i, call(task)
+
+
+#: Thread counts of the numeric libraries in worker processes: the processes are the
+#: parallelism. (OpenBLAS's own threads, one set per process, spin while they wait and
+#: made a 2-process sweep on a busy 2-core machine 20 times slower than one process.)
+_WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+@contextmanager
+def _worker_environment() -> Iterator[None]:
+    """Set :data:`_WORKER_ENV` (where the user has not) while worker processes start."""
+    added = {k: v for k, v in _WORKER_ENV.items() if k not in os.environ}
+    os.environ.update(added)
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
+
+
+class ProcessExecutor(Executor):
+    """Local worker processes (``concurrent.futures.ProcessPoolExecutor``).
+
+    The workers are spawned (fresh interpreters, not forks), with the numeric libraries
+    limited to one thread each (:data:`_WORKER_ENV`, unless set in the environment).
+
+    Parameters
+    ----------
+    workers : int, optional
+        Number of processes; default ``os.cpu_count()``.
+    """
+
+    def __init__(self, workers: Optional[int] = None) -> None:
+        self.workers = _check_workers((os.cpu_count() or 1) if workers is None else workers)
+        self.description = f"{self.workers} local processes"
+        self._pool: Any = None
+
+    def imap(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Any]]:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+
+        if self._pool is None:
+            ctx = multiprocessing.get_context("spawn")
+            self._pool = ProcessPoolExecutor(max_workers=self.workers, mp_context=ctx)
+        # The pool starts its processes on the first submissions: inside the environment.
+        with _worker_environment():
+            futures = {self._pool.submit(call, tasks[i]): i for i in _order(tasks)}
+        try:
+            for fut in as_completed(futures):
+                i = futures[fut]
+                exc = fut.exception()
+                if exc is not None:
+                    raise _failed(tasks[i], exc) from exc
+                yield i, fut.result()
+        finally:
+            for fut in futures:
+                fut.cancel()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
+            self._pool = None
+
+
+def _distributed() -> Any:
+    """The ``distributed`` package, or an error that says how to install it."""
+    try:
+        import distributed
+    except ImportError as exc:
+        raise ModuleNotFoundError(
+            "scheduler given, but the Dask executor needs the optional dependency "
+            "dask[distributed], which is not installed: pip install 'pmsm-fcs[dask]'",
+            name="distributed",
+        ) from exc
+    return distributed
+
+
+class DaskExecutor(Executor):
+    """Tasks on a Dask distributed cluster.
+
+    Parameters
+    ----------
+    scheduler : str
+        The scheduler's address, e.g. ``tcp://10.0.0.5:8786`` (what ``dask scheduler``
+        prints, or ``LocalCluster().scheduler_address``).
+    timeout : float
+        Seconds to wait for the connection.
+    """
+
+    def __init__(self, scheduler: str, timeout: float = 30.0) -> None:
+        if not isinstance(scheduler, str) or "://" not in scheduler:
+            raise ParameterError(
+                f"scheduler = {scheduler!r} is not allowed: expected an address such as "
+                "'tcp://host:8786'"
+            )
+        distributed = _distributed()
+        self.scheduler = scheduler
+        self._client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
+        self.description = f"Dask cluster at {scheduler}"
+
+    def imap(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Any]]:
+        distributed = _distributed()
+        order = _order(tasks)
+        # pure=False: never let Dask merge two tasks that happen to hash alike.
+        futures = self._client.map(call, [tasks[i] for i in order], pure=False)
+        index = {fut.key: i for fut, i in zip(futures, order)}
+        try:
+            # Our client is not the default one (set_as_default=False): name its loop.
+            for fut in distributed.as_completed(futures, loop=self._client.loop):
+                i = index[fut.key]
+                if fut.status == "error":
+                    exc = fut.exception()
+                    raise _failed(tasks[i], exc) from exc
+                yield i, fut.result()
+        finally:
+            self._client.cancel(futures)
+
+    def close(self) -> None:
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+
+
+def _check_workers(workers: Any) -> int:
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError(f"workers = {workers!r} is not allowed: expected an integer >= 1")
+    return workers
+
+
+def make_executor(workers: Optional[int] = None, scheduler: Optional[str] = None) -> Executor:
+    """The executor for the command-line options ``--workers`` and ``--scheduler``.
+
+    A scheduler address gives a :class:`DaskExecutor` (``workers`` must then be None);
+    ``workers=1`` a :class:`SerialExecutor`; otherwise a :class:`ProcessExecutor` with
+    ``workers`` (default ``os.cpu_count()``) processes.
+    """
+    if scheduler is not None:
+        if workers is not None:
+            raise ParameterError(
+                f"workers = {workers!r} is not allowed with scheduler = {scheduler!r}: the "
+                "Dask cluster decides its workers"
+            )
+        return DaskExecutor(scheduler)
+    if workers is not None and _check_workers(workers) == 1:
+        return SerialExecutor()
+    if workers is None and (os.cpu_count() or 1) == 1:
+        return SerialExecutor()
+    return ProcessExecutor(workers)
+
+
+def run(
+    tasks: Iterable[Task],
+    executor: Optional[Executor] = None,
+    progress: bool = True,
+    desc: str = "sweep",
+) -> list[Any]:
+    """Run every task; the results in task order.
+
+    Parameters
+    ----------
+    tasks : iterable of Task
+    executor : Executor, optional
+        Default :class:`SerialExecutor`. It is not closed here (reuse it for more sweeps).
+    progress : bool
+        Show a tqdm bar (one step per finished task).
+    desc : str
+        The bar's label.
+    """
+    from tqdm import tqdm  # type: ignore[import-untyped]
+
+    tasks = list(tasks)
+    if not all(isinstance(t, Task) for t in tasks):
+        bad = next(t for t in tasks if not isinstance(t, Task))
+        raise ParameterError(f"tasks contains {bad!r}, not allowed: expected Task objects")
+    executor = SerialExecutor() if executor is None else executor
+    results: list[Any] = [None] * len(tasks)
+    done = [False] * len(tasks)
+    with tqdm(total=len(tasks), desc=desc, unit="run", disable=not progress) as bar:
+        for i, result in executor.imap(tasks):
+            results[i], done[i] = result, True
+            bar.update(1)
+    if not all(done):  # an executor that lost a task must not pass silently
+        raise RuntimeError(f"sweep lost {done.count(False)} of {len(tasks)} tasks")
+    return results
+
+
+def engine_name(engine: str = "auto") -> str:
+    """The engine :func:`simulate` uses for ``engine``: ``"rust"`` or ``"python"``."""
+    if engine not in ENGINES:
+        raise ParameterError(f"engine = {engine!r} is not allowed: expected one of {ENGINES}")
+    if engine == "python":
+        return "python"
+    from . import _core
+
+    try:
+        from . import engine as _engine  # noqa: F401
+    except ImportError:
+        have = False
+    else:
+        have = hasattr(_core, "simulate_closed_loop")
+    if engine == "rust" and not have:
+        raise ParameterError(
+            "engine = 'rust' is not allowed here: this build of pmsm_fcs has no Rust closed "
+            "loop (pmsm_fcs.engine); use 'python' or 'auto'"
+        )
+    return "rust" if have else "python"
+
+
+def simulate(config: Any, engine: str = "auto") -> Any:
+    """One closed-loop run of ``config`` with the engine ``engine`` (see :func:`engine_name`)."""
+    if engine_name(engine) == "rust":
+        from .engine import run_rust
+
+        return run_rust(config)
+    from .simulation import run as run_python
+
+    return run_python(config)
+
+
+@dataclass(frozen=True)
+class SimJob:
+    """A closed-loop run as a sweep task's argument: a configuration and an engine."""
+
+    config: Any
+    engine: str = "auto"
+
+
+def simulate_summary(job: SimJob) -> dict[str, Any]:
+    """Run ``job`` and reduce it to a small dict (a ready-made sweep task function).
+
+    Keys: ``label``, ``periods``, ``f_sw_hz`` (whole run), ``i_d_rms_error_a``,
+    ``i_q_rms_error_a``, ``w_m_final`` [rad/s], ``limited`` (decisions that used the limit
+    fallback) and ``sha256``, a digest of every logged array, so that two sweeps can be
+    compared bit for bit without shipping the arrays.
+    """
+    import hashlib
+
+    import numpy as np
+
+    from . import metrics
+
+    r = simulate(job.config, job.engine)
+    digest = hashlib.sha256()
+    for name, a in r.arrays().items():
+        digest.update(name.encode())
+        digest.update(np.ascontiguousarray(a).tobytes())
+    return {
+        "label": job.config.label,
+        "periods": len(r),
+        "f_sw_hz": metrics.switching_frequency(r.state, r.ts),
+        "i_d_rms_error_a": metrics.rms_error(r.i_d, r.i_d_ref),
+        "i_q_rms_error_a": metrics.rms_error(r.i_q, r.i_q_ref),
+        "w_m_final": float(r.w_m[-1]),
+        "limited": int(np.count_nonzero(r.limited)),
+        "sha256": digest.hexdigest(),
+    }
+
+
+__all__ = [
+    "ENGINES",
+    "DaskExecutor",
+    "Executor",
+    "ProcessExecutor",
+    "SerialExecutor",
+    "SimJob",
+    "Task",
+    "call",
+    "engine_name",
+    "make_executor",
+    "run",
+    "simulate",
+    "simulate_summary",
+]
