@@ -1,6 +1,6 @@
-"""``pmsm-fcs reproduce --quick`` (run once for the module, about 20 s) and ``simulate``:
+"""``pmsm-fcs reproduce --quick`` (run once for the module, about 10 s) and ``simulate``:
 files written, the results.json schema, figures referenced, findings computed from the
-numbers rather than canned."""
+numbers rather than canned; the studies beyond the paper (Pareto, agreement, robustness)."""
 
 from __future__ import annotations
 
@@ -11,13 +11,35 @@ import re
 import numpy as np
 import pytest
 
-from pmsm_fcs import cli, report
+import pmsm_fcs as pf
+from pmsm_fcs import agreement, cli, pareto, report, robustness
 from pmsm_fcs import simulation as sim
 
-RUN_KEYS = {"scenario", "window", "variant", "label", "strategy", "horizon", "im_cost",
-            "speed_loop", "eso", "ts", "load_nm", "t0", "t1", "metrics"}  # fmt: skip
-METRIC_KEYS = {"thd50", "td", "f_sw_hz", "speed_ripple_pp_rpm", "torque_ripple_std_nm",
-               "e_max_rpm", "t_c_s"}  # fmt: skip
+RUN_KEYS = {
+    "scenario",
+    "window",
+    "variant",
+    "label",
+    "strategy",
+    "horizon",
+    "im_cost",
+    "speed_loop",
+    "eso",
+    "ts",
+    "load_nm",
+    "t0",
+    "t1",
+    "metrics",
+}
+METRIC_KEYS = {
+    "thd50",
+    "td",
+    "f_sw_hz",
+    "speed_ripple_pp_rpm",
+    "torque_ripple_std_nm",
+    "e_max_rpm",
+    "t_c_s",
+}
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
@@ -32,14 +54,22 @@ def quick(tmp_path_factory):
 def test_reproduce_writes_report_json_and_figures(quick):
     out, doc, md = quick
     figures = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", md)
-    assert {"fig4_steady.png", "fig5_load_step.png", "fig8_experiment.png",
-            "ts_sweep.png"} <= set(figures)  # fmt: skip
+    assert {"fig4_steady.png", "fig5_load_step.png", "fig8_experiment.png", "ts_sweep.png"} <= set(
+        figures
+    )
     for name in figures:
         data = (out / name).read_bytes()
         assert data[:8] == PNG_MAGIC and len(data) > 10_000, name
-    for heading in ("## Findings", "## 1. Steady state", "## 2. Steady state at zero load",
-                    "## 3. Load step", "## 4. Experiment-like", "## 5. THD at a 50 Hz",
-                    "## 6. Sample times", "## results.json"):  # fmt: skip
+    for heading in (
+        "## Findings",
+        "## 1. Steady state",
+        "## 2. Steady state at zero load",
+        "## 3. Load step",
+        "## 4. Experiment-like",
+        "## 5. THD at a 50 Hz",
+        "## 6. Sample times",
+        "## results.json",
+    ):
         assert heading in md
     assert doc["quick"] is True and doc["periods_simulated"] > 0
     assert doc["elapsed_s"] < 120.0  # generous: the brief's budget is one minute
@@ -112,8 +142,23 @@ def test_findings_follow_the_numbers(quick):
 
 def test_simulate_command(tmp_path, capsys):
     npz, csv = tmp_path / "run.npz", tmp_path / "run.csv"
-    argv = ["simulate", "--scenario", "experiment", "--quick", "--strategy", "im", "--horizon",
-            "2", "--eso", "--t-end", "0.3", "--out", str(npz), "--csv", str(csv)]  # fmt: skip
+    argv = [
+        "simulate",
+        "--scenario",
+        "experiment",
+        "--quick",
+        "--strategy",
+        "im",
+        "--horizon",
+        "2",
+        "--eso",
+        "--t-end",
+        "0.3",
+        "--out",
+        str(npz),
+        "--csv",
+        str(csv),
+    ]
     assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "experiment" in out and "periods" in out and "no_load: THD50" in out
@@ -129,3 +174,115 @@ def test_simulate_command(tmp_path, capsys):
     bad = ["simulate", "--scenario", "steady", "--mismatch", "ld=-1", "--out", str(npz)]
     assert cli.main(bad) == 2
     assert "ld = " in capsys.readouterr().err
+
+
+# -- the studies beyond the paper (issue 6; issue 5's "what degrades") ------------------
+def test_report_holds_the_studies_with_their_figures(quick):
+    out, doc, md = quick
+    for heading in (
+        "## 7. THD against switching frequency",
+        "## 8. Does the IM search",
+        "## 9. Model mismatch and sensor faults",
+    ):
+        assert heading in md
+    for name in ("pareto.png", "robustness.png"):
+        assert f"]({name})" in md
+        data = (out / name).read_bytes()
+        assert data[:8] == PNG_MAGIC and len(data) > 10_000, name
+    assert {"pareto", "agreement", "robustness", "executor", "engine"} <= set(doc)
+    assert doc["engine"] in ("rust", "python") and doc["executor"]
+
+
+def test_pareto_points_fronts_and_the_equal_fsw_table(quick):
+    _, doc, md = quick
+    pa = doc["pareto"]
+    keys = {"single", "im2", "im2_dc", "full2", "full3"} | (
+        {"bnb5"} if pa["bnb_available"] else set()
+    )
+    assert set(pa["curves"]) == keys
+    n_grid = len(pa["grid"]["ts"]) * len(pa["grid"]["c"])
+    assert len(pa["points"]) == len(keys) * n_grid
+    for p in pa["points"]:
+        assert p["f_sw_hz"] > 0.0
+        if p["holds"]:
+            assert 0.0 < p["thd50"] <= p["td"] < 100.0 and abs(p["speed_mean_dev_rpm"]) <= 2.0
+        else:
+            assert p["thd50"] is None and p["reason"]
+    # A larger switching weight at the same Ts switches less (the sweep does what it says).
+    for key in keys:
+        for ts in pa["grid"]["ts"]:
+            f = [p["f_sw_hz"] for p in pa["points"] if p["curve"] == key and p["ts"] == ts]
+            assert f[0] > f[-1], (key, ts)
+    # The table is the fronts read at the target frequencies, and "best" is their minimum.
+    for m in ("thd50", "td"):
+        assert pa["equal_fsw"][m], m
+        for row in pa["equal_fsw"][m]:
+            for key, v in row["values"].items():
+                assert v == pareto.at([tuple(x) for x in pa["fronts"][m][key]], row["f_sw_hz"])
+            have = {k: v for k, v in row["values"].items() if v is not None}
+            assert row["best"] == min(have, key=have.get) and row["best"] in row["tied"]
+    row = pa["equal_fsw"]["td"][0]
+    assert f"| {row['f_sw_hz'] / 1e3:.1f} | " in md
+
+
+def test_pareto_front_and_interpolation():
+    pts = [(1.0, 5.0), (2.0, 3.0), (2.0, 4.0), (3.0, 3.5), (4.0, 1.0), (0.5, 9.0)]
+    assert pareto.front(pts) == [(0.5, 9.0), (1.0, 5.0), (2.0, 3.0), (4.0, 1.0)]
+    fr = pareto.front(pts)
+    assert pareto.at(fr, 3.0) == pytest.approx(2.0) and pareto.at(fr, 1.0) == 5.0
+    assert pareto.at(fr, 0.4) is None and pareto.at(fr, 4.1) is None and pareto.at([], 1.0) is None
+    assert pareto.front([(1.0, float("nan")), (2.0, 1.0)]) == [(2.0, 1.0)]
+    m = pf.MotorParams.paper()
+    assert pareto.lambda_sw(m, 30e-6, 0.5) == pytest.approx(0.5 * (2 / 3) * 311 * 30e-6 / 8.5e-3)
+
+
+def test_agreement_table(quick):
+    _, doc, md = quick
+    rows = doc["agreement"]["rows"]
+    assert {(r["horizon"], r["im_cost"]) for r in rows} == {
+        (h, c) for h in (2, 3) for c in ("terminal", "accumulated")
+    }
+    for r in rows:
+        # The method's check: IM re-deciding the logged periods gives its logged decisions.
+        assert r["replayed"] == 1.0
+        for c in agreement.CLASSES:
+            assert r["periods"][c] > 0 and 0.0 <= r["agree"][c] <= 1.0, (r, c)
+    run = doc["agreement"]["runs"][0]
+    assert run["classes"]["all"]["n"] == run["periods"]
+    term = next(r for r in rows if r["horizon"] == 2 and r["im_cost"] == "terminal")
+    assert f"{100 * term['agree']['steady']:.1f}" in md
+
+
+def test_robustness_table_and_what_degrades(quick):
+    _, doc, md = quick
+    rb = doc["robustness"]
+    assert len(rb["runs"]) == len(robustness.CONTROLLERS) * len(robustness.FAULTS)
+    by = {(r["fault"], r["controller"]): r for r in rb["runs"]}
+    for key, changes in rb["changes"].items():
+        fault, c = key.split("/")
+        for m, ch in changes.items():
+            assert ch["degrades"] == robustness.degrades(m, by[(fault, c)], by[("clean", c)])
+    # Halving J (the speed loop's tuning) deepens every controller's dip, and section 9 says so.
+    for c in robustness.CONTROLLERS:
+        assert by[("j_x0.5", c)]["e_max_abs_rpm"] > 1.2 * by[("clean", c)]["e_max_abs_rpm"]
+    assert "**J x0.5:** degrades" in md and "|e_max| (MPCC" in md
+
+
+def test_degrades_rule():
+    clean = {"td": 5.0, "thd50": 1.0, "thd50_range_a": [0.9, 1.3], "t_c_s": 0.03}
+    assert robustness.degrades("td", {"td": 5.6}, clean)
+    assert not robustness.degrades("td", {"td": 5.4}, clean)  # within 10 %
+    assert not robustness.degrades("td", {"td": 2.0}, clean)  # better
+    assert not robustness.degrades("thd50", {"thd50": 1.2}, clean)  # inside the scatter
+    assert robustness.degrades("thd50", {"thd50": 1.4}, clean)
+    assert robustness.degrades("t_c_s", {"t_c_s": float("inf")}, clean)  # no recovery
+
+
+def test_thd_verdict_needs_a_steady_window(quick):
+    _, doc, _ = quick
+    runs = copy.deepcopy(doc["runs"])
+    im = report.find(runs, "steady", "im", "load")
+    mp = report.find(runs, "steady", "mpcc", "load")
+    im["speed_mean_dev_rpm"] = -3.0  # still drifting: the THD comparison means nothing
+    _, verdict = report._thd_verdict(im, mp, -24.0)
+    assert verdict.startswith("not comparable") and "3.0 rpm" in verdict

@@ -1,5 +1,5 @@
-"""Scenario presets (pmsm_fcs.scenarios): data that validates, lookups that fail clearly,
-and the over-current robustness scenario for every strategy."""
+"""Scenario presets (pmsm_fcs.scenarios): data that validates, lookups that fail clearly.
+(The over-current scenario's test, for every strategy, is in test_robustness.py.)"""
 
 from __future__ import annotations
 
@@ -7,7 +7,6 @@ import dataclasses
 
 import numpy as np
 import pytest
-from test_simulation import assert_currents_bounded
 
 import pmsm_fcs as pf
 from pmsm_fcs import scenarios
@@ -21,7 +20,8 @@ MOTOR = pf.MotorParams.paper()
 
 def test_presets_are_data_with_quick_twins():
     assert set(scenarios.PRESETS) == set(scenarios.QUICK_PRESETS) == set(scenarios.names())
-    assert {"steady", "load_step", "experiment", "thd50hz", "overcurrent"} <= set(scenarios.names())
+    expected = {"steady", "load_step", "experiment", "thd50hz", "overcurrent", "robustness"}
+    assert expected <= set(scenarios.names())
     for name in scenarios.names():
         full, quick = scenarios.get(name), scenarios.get(name, quick=True)
         assert full.name == quick.name == name
@@ -47,6 +47,16 @@ def test_scenario_numbers_are_the_papers():
     assert exp.load_at(exp.t_end) == 2.0 and exp.speed_rpm_at(0.0) == 1000.0
     thd = scenarios.get("thd50hz")
     assert thd.f1_hz(thd.windows[0], MOTOR.p) == pytest.approx(50.0)
+
+
+@pytest.mark.parametrize("quick", [False, True])
+def test_robustness_scenario_has_a_step_then_a_steady_window_under_load(quick):
+    s = scenarios.get("robustness", quick)
+    (step,), (w,) = s.events, s.windows
+    assert s.load_at(step.t_step - 1e-9) == 0.0 and s.load_at(step.t_step) == 5.0
+    # The window follows the event's span and the load is constant in it.
+    assert step.t_end <= w.t0 < w.t1 == s.t_end and s.load_at(w.t0) == 5.0
+    assert s.speed_rpm_at(0.0) == s.speed_rpm_at(s.t_end) == 1000.0
 
 
 def test_unknown_scenario_names_itself():
@@ -89,15 +99,3 @@ def test_config_carries_the_scenario_and_the_overrides():
     np.testing.assert_array_equal(sim.sample_profile(cfg.t_load, t, "t_load"), [0.0, 5.0, 0.0])
     with pytest.raises(ParameterError, match="speed_loop"):
         s.config(speed_loop="p")
-
-
-@pytest.mark.parametrize("strategy,horizon", [("single", 1), ("im", 2), ("full", 2)])
-def test_overcurrent_scenario_keeps_currents_within_i_max_plus_one_period(strategy, horizon):
-    s = scenarios.get("overcurrent", quick=True)
-    r = sim.run(s.config(strategy=strategy, horizon=horizon))
-    # The speed loop really demands the limit in both directions ...
-    assert r.i_q_ref.max() == pytest.approx(MOTOR.i_max)
-    assert r.i_q_ref.min() == pytest.approx(-MOTOR.i_max)
-    # ... and the sampled currents stay inside i_max plus one period's largest change.
-    assert_currents_bounded(r)
-    assert sim.rad_s_to_rpm(r.w_m).max() > 1400.0  # it did accelerate against the load

@@ -7,7 +7,9 @@ here computes a number that the report prints.
 References
 ----------
 Paper Fig. 4 (steady state: speed, torque, phase current at zero load and at 5 N m),
-Fig. 5 (load step 0 -> 5 -> 0 N m), Fig. 8 (load step 0 -> 2 N m).
+Fig. 5 (load step 0 -> 5 -> 0 N m), Fig. 8 (load step 0 -> 2 N m). Not in the paper: THD
+against switching frequency (:mod:`pmsm_fcs.pareto`) and the mismatch and sensor-fault
+study (:mod:`pmsm_fcs.robustness`).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from collections.abc import Mapping, Sequence
 from typing import Any
 
 import matplotlib
+import matplotlib.ticker
 
 matplotlib.use("Agg")  # files only; no display needed (and none on a CI machine)
 import matplotlib.pyplot as plt  # noqa: E402
@@ -155,7 +158,93 @@ def sweep_figure(
     _save(fig, path)
 
 
-__all__ = ["load_step_figure", "phase_currents_figure", "steady_figure", "sweep_figure"]
+def pareto_figure(
+    path: Any,
+    points: Sequence[Mapping[str, Any]],
+    fronts: Mapping[str, Mapping[str, Sequence[Sequence[float]]]],
+    labels: Mapping[str, str],
+) -> None:
+    """THD50 and TD against the device switching frequency, one colour per curve.
+
+    ``points`` are the sweep's points (keys ``curve``, ``f_sw_hz``, ``thd50``, ``td``,
+    ``holds``), drawn as dots; ``fronts[measure][curve]`` the Pareto fronts, drawn as lines.
+    """
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6))
+    for ax, (m, ylabel) in zip(
+        axes, (("thd50", "THD to h = 50 [%]"), ("td", "total distortion [%]"))
+    ):
+        for i, (key, label) in enumerate(labels.items()):
+            colour = f"C{i}"
+            pts = [p for p in points if p["curve"] == key and p["holds"]]
+            ax.plot(
+                [p["f_sw_hz"] / 1e3 for p in pts],
+                [p[m] for p in pts],
+                ".",
+                color=colour,
+                alpha=0.45,
+                ms=5,
+            )
+            fr = np.asarray(fronts[m].get(key, []), dtype=float).reshape(-1, 2)
+            ax.plot(fr[:, 0] / 1e3, fr[:, 1], "-", color=colour, lw=1.4, label=label)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        for axis in (ax.xaxis, ax.yaxis):
+            axis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+            axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_xlabel("average device switching frequency [kHz]")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3, which="both")
+    axes[0].set_title("dots: every point that holds the operating point; lines: fronts", fontsize=8)
+    axes[1].legend(fontsize=7)
+    _save(fig, path)
+
+
+def robustness_figure(
+    path: Any,
+    cases: Sequence[tuple[str, str]],
+    controllers: Mapping[str, str],
+    values: Mapping[tuple[str, str], Mapping[str, Any]],
+    panels: Sequence[tuple[str, str]],
+) -> None:
+    """Grouped bars: one group per case (fault), one bar per controller, one panel per metric.
+
+    ``cases`` are (key, label); ``values[(case, controller)][metric]`` the numbers (None or
+    inf are left out); ``panels`` are (metric, axis label). The clean run's value of each
+    controller is drawn as a dashed line across the panel.
+    """
+    fig, axes = plt.subplots(
+        len(panels), 1, figsize=(12, 2.6 * len(panels)), sharex=True, squeeze=False
+    )
+    x = np.arange(len(cases))
+    width = 0.8 / max(1, len(controllers))
+    for ax, (metric, ylabel) in zip(axes[:, 0], panels):
+        for j, (ckey, clabel) in enumerate(controllers.items()):
+            ys = []
+            for case, _ in cases:
+                v = values.get((case, ckey), {}).get(metric)
+                ys.append(np.nan if v is None or not np.isfinite(v) else v)
+            ax.bar(
+                x + (j - (len(controllers) - 1) / 2) * width, ys, width, color=f"C{j}", label=clabel
+            )
+            clean = ys[0] if cases and cases[0][0] == "clean" else np.nan
+            if np.isfinite(clean):
+                ax.axhline(clean, color=f"C{j}", ls="--", lw=0.8)
+        ax.set_ylabel(ylabel, fontsize=8)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0, 0].legend(fontsize=7, ncol=len(controllers), loc="upper left")
+    axes[-1, 0].set_xticks(x)
+    axes[-1, 0].set_xticklabels([label for _, label in cases], rotation=30, ha="right", fontsize=8)
+    _save(fig, path)
+
+
+__all__ = [
+    "load_step_figure",
+    "pareto_figure",
+    "phase_currents_figure",
+    "robustness_figure",
+    "steady_figure",
+    "sweep_figure",
+]
 
 
 def report_figures(

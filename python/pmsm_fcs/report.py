@@ -5,16 +5,23 @@ Runs the scenarios of :mod:`pmsm_fcs.scenarios` for the paper's three controller
 the paper's gains), and for three references the paper does not show: an ESO with
 bandwidth gains, the IM search with accumulated instead of terminal cost, and 2-step full
 enumeration. Steady state is also swept over the sample times 10, 20, 30 and 50 us.
-Computes the metrics of SPEC 8 (:mod:`pmsm_fcs.metrics`) and writes ``DIR/report.md``,
-``DIR/results.json`` (layout in :data:`JSON_DOC`, also printed in the report) and PNG
-figures (:mod:`pmsm_fcs.plotting`). No configuration; nothing is fitted to the paper, and
-the findings are sentences computed from the numbers.
+Beyond the paper (issues 5 and 6): THD against switching frequency (:mod:`pmsm_fcs.pareto`),
+how often IM picks the exact search's vector (:mod:`pmsm_fcs.agreement`), and what degrades
+under model mismatch and sensor faults (:mod:`pmsm_fcs.robustness`).
+
+Every run is one task of one sweep (:mod:`pmsm_fcs.sweep`): local processes by default,
+one process with ``--workers 1``, a Dask cluster with ``--scheduler tcp://host:port``; the
+results do not depend on which. Computes the metrics of SPEC 8 (:mod:`pmsm_fcs.records`)
+and writes ``DIR/report.md``, ``DIR/results.json`` (layout in :data:`JSON_DOC`, also printed
+in the report) and PNG figures (:mod:`pmsm_fcs.plotting`). Nothing is fitted to the paper,
+and the findings are sentences computed from the numbers.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -23,14 +30,16 @@ from typing import Any, Optional
 
 import numpy as np
 
-from . import metrics, scenarios
+from . import _text, agreement, pareto, records, robustness, scenarios, sweep
 from . import simulation as sim
+from .errors import ParameterError
+
+# window_metrics and event_metrics moved to records; kept importable from here.
+from .records import N_SUBWINDOWS, PHASES, event_metrics, window_metrics  # noqa: F401
 from .scenarios import SPEED_BAND_RPM, TORQUE_BAND_FRACTION, Scenario
 
 SAMPLE_TIMES = (10e-6, 20e-6, 30e-6, 50e-6)
 TS_MAIN = 30e-6
-N_SUBWINDOWS = 4
-PHASES = ("a", "b", "c")
 
 
 @dataclass(frozen=True)
@@ -67,12 +76,15 @@ THD50HZ = MAIN + ("im_acc", "full2")
 #: The paper's numbers (SPEC 10), to compare against, never to tune to. load_step_exp:
 #: (e_max [rpm], t_c speed [s], t_c torque [s]); offsets_exp: (speed [rpm], torque [N m]).
 PAPER: dict[str, dict[str, tuple[float, ...]]] = {
-    "thd_sim": {"mpcc": (1.034, 1.046, 1.040), "im": (0.773, 0.796, 0.792),
-                "im_dc": (0.737, 0.776, 0.759)},
+    "thd_sim": {
+        "mpcc": (1.034, 1.046, 1.040),
+        "im": (0.773, 0.796, 0.792),
+        "im_dc": (0.737, 0.776, 0.759),
+    },
     "thd_exp": {"mpcc": (10.552, 10.519, 10.538), "im": (8.012, 8.133, 8.087)},
     "offsets_exp": {"mpcc": (4.35, 0.28), "im": (2.31, 0.19)},
     "load_step_exp": {"im": (-8.32, 0.23, 0.045), "im_dc": (-4.19, 0.15, 0.022)},
-}  # fmt: skip
+}
 
 JSON_DOC = """\
 `results.json` is one object. `runs` is a list; each entry is one steady window or one load
@@ -95,7 +107,22 @@ event of one simulated run, with the keys
   `t_c_torque_s` (recovery of the torque command `1.5 p psi_f iq*` into a band of
   `torque_band_fraction` of the step) and `load_before_nm`.
 Other top-level keys: `version`, `quick`, `elapsed_s`, `periods_simulated`, `paper` (the
-paper's numbers), `scenarios` (their definitions). Keys are only ever added, never renamed.
+paper's numbers), `scenarios` (their definitions), `executor` (what ran the sweep), `engine`
+(`rust` or `python`: the closed loop that simulated), and the studies beyond the paper:
+- `pareto`: `points` (one per run: `curve`, `ts`, `c`, `lambda_sw`, `f_sw_hz`, `thd50` and
+  `td` (mean of the phases, percent; `null` unless `holds`), `holds`, `reason`,
+  `speed_mean_dev_rpm`, `evaluations_mean`, `scatter`), `fronts` (per measure and curve, the
+  Pareto front as `[f_sw_hz, value]` pairs), `equal_fsw` (per measure, rows of `f_sw_hz`,
+  `values` per curve, `best`, `margin`, `tied`), `resolution`, `grid`, `curves`,
+  `bnb_available`, `hold_rpm`;
+- `agreement`: `rows` (per `horizon` and `im_cost`: `agree` and `periods` per class,
+  `replayed`) and `runs` (the counts of each run);
+- `robustness`: `runs` (per `controller` and `fault`: `thd50`, `td`, `thd50_range_a`,
+  `i_rms_error_a`, `speed_ripple_pp_rpm`, `speed_mean_dev_rpm`, `speed_max_dev_rpm`,
+  `torque_ripple_std_nm`, `f_sw_hz`, `e_max_rpm`, `e_max_abs_rpm`, `t_c_s` (`Infinity` when
+  not settled), `limited_fraction`) and `changes` (per `fault/controller` and metric:
+  `worse_by`, the relative worsening, and `degrades`), `degrade_fraction`.
+Keys are only ever added, never renamed.
 """
 
 
@@ -118,10 +145,17 @@ def plan(quick: bool) -> list[tuple[str, str, float]]:
 
 #: (scenario, variant) pairs whose traces the figures need (at TS_MAIN).
 FIGURE_RUNS = {
-    ("steady", "mpcc"), ("steady", "im"), ("thd50hz", "mpcc"), ("thd50hz", "im"),
-    ("experiment", "im"), ("experiment", "im_dc"), ("experiment", "im_dc_bw"),
-    ("load_step", "im"), ("load_step", "im_dc"), ("load_step", "im_dc_bw"),
-}  # fmt: skip
+    ("steady", "mpcc"),
+    ("steady", "im"),
+    ("thd50hz", "mpcc"),
+    ("thd50hz", "im"),
+    ("experiment", "im"),
+    ("experiment", "im_dc"),
+    ("experiment", "im_dc_bw"),
+    ("load_step", "im"),
+    ("load_step", "im_dc"),
+    ("load_step", "im_dc_bw"),
+}
 
 
 def config(scenario: Scenario, variant: Variant, ts: float) -> sim.SimConfig:
@@ -137,101 +171,8 @@ def config(scenario: Scenario, variant: Variant, ts: float) -> sim.SimConfig:
 
 
 # -- metrics ---------------------------------------------------------------------------
-def _num(x: Any) -> Optional[float]:
-    """A finite float, or None (JSON null) for NaN / inf / missing."""
-    if x is None:
-        return None
-    x = float(x)
-    return x if math.isfinite(x) else None
-
-
-def _spread(x: np.ndarray, fs: float, f1: float) -> dict[str, Any]:
-    """THD over disjoint sub-windows: per window values and their min, max, mean, std."""
-    s = metrics.thd_spread(x, fs, f1, n_windows=N_SUBWINDOWS)
-    return {
-        key: dict(
-            values=[_num(v) for v in getattr(s, key)],
-            periods=int(s.periods),
-            window_s=float(s.window_s),
-            **{k: _num(v) for k, v in s.stats[key].items()},
-        )
-        for key in ("thd50", "td")
-    }
-
-
-def window_metrics(r: sim.Results, load: float, pole_pairs: int) -> dict[str, Any]:
-    """Steady-state metrics of one window (SPEC 8).
-
-    The THD's fundamental is the mean electrical frequency in the window: equal to the
-    reference's in steady state, and still the right one where a slow speed loop has not
-    yet brought the speed back (the reference's frequency would smear the fundamental).
-    """
-    fs = 1.0 / r.ts
-    f1 = pole_pairs * abs(float(np.mean(r.w_m))) / (2.0 * math.pi)
-    thd = {ph: metrics.thd(getattr(r, "i_" + ph), fs, f1) for ph in PHASES}
-    spread = {ph: _spread(getattr(r, "i_" + ph), fs, f1) for ph in PHASES}
-    speed = metrics.ripple(sim.rad_s_to_rpm(r.w_m), reference=sim.rad_s_to_rpm(r.w_ref))
-    torque = metrics.ripple(r.T_e, reference=load)
-    return {
-        "thd50": {ph: _num(thd[ph].thd50) for ph in PHASES},
-        "td": {ph: _num(thd[ph].td) for ph in PHASES},
-        "f_sw_hz": _num(metrics.switching_frequency(r.state, r.ts)),
-        "speed_ripple_pp_rpm": _num(speed["pp"]),
-        "torque_ripple_std_nm": _num(torque["std"]),
-        "e_max_rpm": None,
-        "t_c_s": None,
-        "f1_hz": f1,
-        "thd_valid": {ph: bool(thd[ph].valid) for ph in PHASES},
-        "thd_reason": {ph: thd[ph].reason for ph in PHASES},
-        "fundamental_a": {ph: _num(thd[ph].fundamental) for ph in PHASES},
-        "thd_periods": int(thd["a"].periods),
-        "thd_window_s": _num(thd["a"].window_s),
-        "thd50_spread": {ph: spread[ph]["thd50"] for ph in PHASES},
-        "td_spread": {ph: spread[ph]["td"] for ph in PHASES},
-        "speed_max_dev_rpm": _num(speed["max_dev"]),
-        "speed_mean_dev_rpm": _num(speed["mean_dev"]),
-        "torque_max_dev_nm": _num(torque["max_dev"]),
-        "torque_ripple_pp_nm": _num(torque["pp"]),
-        "i_d_rms_error_a": _num(metrics.rms_error(r.i_d, r.i_d_ref)),
-        "i_q_rms_error_a": _num(metrics.rms_error(r.i_q, r.i_q_ref)),
-        "evaluations_mean": float(np.mean(r.evaluations)),
-        "limited_fraction": float(np.mean(r.limited)),
-    }
-
-
-def event_metrics(r: sim.Results, t_step: float, before: float, after: float,
-                  k_t: float) -> dict[str, Any]:  # fmt: skip
-    """Load-step metrics: speed dip e_max [rpm], recovery t_c [s], torque-command recovery.
-
-    The torque's recovery is taken on the command ``k_t iq*`` of the speed loop: the
-    measured torque carries the switching ripple (std about 0.2 to 0.4 N m at 30 us), more
-    than any sensible band.
-    """
-    rpm, ref = sim.rad_s_to_rpm(r.w_m), sim.rad_s_to_rpm(r.w_ref)
-    speed = metrics.step_response(r.t, rpm, ref, t_step, SPEED_BAND_RPM)
-    band = TORQUE_BAND_FRACTION * abs(after - before)
-    torque = metrics.step_response(r.t, k_t * r.i_q_ref, after, t_step, band)
-    return {
-        "thd50": None,
-        "td": None,
-        "f_sw_hz": _num(metrics.switching_frequency(r.state, r.ts)),
-        "speed_ripple_pp_rpm": None,
-        "torque_ripple_std_nm": None,
-        "e_max_rpm": _num(speed["e_max"]),
-        "t_c_s": _num(speed["t_c"]),
-        "speed_band_rpm": SPEED_BAND_RPM,
-        "speed_settled": bool(speed["settled"]),
-        "t_c_torque_s": _num(torque["t_c"]),
-        "torque_band_fraction": TORQUE_BAND_FRACTION,
-        "load_before_nm": before,
-        "evaluations_mean": float(np.mean(r.evaluations)),
-        "limited_fraction": float(np.mean(r.limited)),
-    }
-
-
 def evaluate(scenario: Scenario, variant: Variant, r: sim.Results) -> list[dict[str, Any]]:
     """The JSON records (one per steady window and one per load event) of one run."""
-    motor = r.metadata["motor"]
     base = {
         "scenario": scenario.name,
         "variant": variant.key,
@@ -243,43 +184,90 @@ def evaluate(scenario: Scenario, variant: Variant, r: sim.Results) -> list[dict[
         "eso": variant.eso,
         "ts": r.ts,
     }
-    out = []
-    for w in scenario.windows:
-        load = scenario.load_at(w.t0)
-        m = window_metrics(r.window(w.t0, w.t1), load, motor["p"])
-        out.append(dict(base, window=w.name, load_nm=load, t0=w.t0, t1=w.t1, metrics=m))
-    k_t = 1.5 * motor["p"] * motor["psi_f"]
-    for e in scenario.events:
-        before, after = scenario.load_at(e.t_step - r.ts), scenario.load_at(e.t_step)
-        # From one sample before the step, so that the span contains t_step itself.
-        m = event_metrics(r.window(e.t_step - r.ts, e.t_end), e.t_step, before, after, k_t)
-        out.append(dict(base, window=e.name, load_nm=after, t0=e.t_step, t1=e.t_end, metrics=m))
-    return out
+    return records.scenario_records(scenario, r, base)
 
 
 # -- running ---------------------------------------------------------------------------
-def execute(quick: bool, show_progress: bool = True) -> tuple[list[dict], dict, int]:
-    """Run the plan; returns (records, traces for the figures, periods simulated)."""
-    from tqdm import tqdm  # type: ignore[import-untyped]
+@dataclass(frozen=True)
+class Job:
+    """One run of the paper's scenarios (a sweep task's argument)."""
 
-    records: list[dict[str, Any]] = []
-    traces: dict[tuple[str, str], sim.Results] = {}
-    periods = 0
-    bar = tqdm(plan(quick), unit="run", disable=not show_progress, desc="reproduce")
-    for name, key, ts in bar:
-        scenario, variant = scenarios.get(name, quick), VARIANTS[key]
-        bar.set_postfix_str(f"{name}, {variant.label}, {ts * 1e6:g} us")
-        r = sim.run(config(scenario, variant, ts))
-        periods += len(r)
-        records += evaluate(scenario, variant, r)
-        if ts == TS_MAIN and (name, key) in FIGURE_RUNS:
-            traces[(name, key)] = r
-    bar.close()
-    return records, traces, periods
+    scenario: str
+    variant: str
+    ts: float
+    quick: bool
+    engine: str
+    keep_trace: bool = False
 
 
-def find(records: Sequence[dict], scenario: str, variant: str, window: str,
-         ts: float = TS_MAIN) -> Optional[dict]:  # fmt: skip
+def run_job(job: Job) -> dict[str, Any]:
+    """Simulate one scenario with one controller row; its records (and trace if asked)."""
+    scenario, variant = scenarios.get(job.scenario, job.quick), VARIANTS[job.variant]
+    r = sweep.simulate(config(scenario, variant, job.ts), job.engine)
+    return {
+        "records": evaluate(scenario, variant, r),
+        "periods": len(r),
+        "trace": r if job.keep_trace else None,
+    }
+
+
+def tasks(quick: bool, engine: str) -> list[sweep.Task]:
+    """The paper's runs (:func:`plan`) as sweep tasks."""
+    out = []
+    for name, key, ts in plan(quick):
+        periods = scenarios.get(name, quick).t_end / ts
+        keep = ts == TS_MAIN and (name, key) in FIGURE_RUNS
+        out.append(
+            sweep.Task(
+                run_job,
+                Job(name, key, ts, quick, engine, keep),
+                cost=periods * 8.0 ** VARIANTS[key].horizon,
+                label=f"{name} {key} {ts * 1e6:g}us",
+            )
+        )
+    return out
+
+
+#: The studies beyond the paper, in report order: (name, module).
+STUDIES = (("pareto", pareto), ("agreement", agreement), ("robustness", robustness))
+
+
+def execute(
+    quick: bool,
+    show_progress: bool = True,
+    executor: Optional[sweep.Executor] = None,
+    engine: str = "auto",
+) -> dict[str, Any]:
+    """Run everything as one sweep.
+
+    Returns a dict with ``records`` (the paper's runs), ``traces`` (Results for the
+    figures), ``periods`` (simulated in the paper's runs and the Pareto and robustness
+    sweeps), ``engine`` and one summary per study (``pareto``, ``agreement``,
+    ``robustness``).
+    """
+    engine = sweep.engine_name(engine)  # decided here, so every worker runs the same loop
+    base = tasks(quick, engine)
+    study_tasks = {name: mod.tasks(quick, engine) for name, mod in STUDIES}
+    everything = base + [t for ts in study_tasks.values() for t in ts]
+    results = sweep.run(everything, executor, show_progress, desc="reproduce")
+    out: dict[str, Any] = {"records": [], "traces": {}, "periods": 0, "engine": engine}
+    for task, res in zip(base, results[: len(base)]):
+        out["records"] += res["records"]
+        out["periods"] += res["periods"]
+        if res["trace"] is not None:
+            out["traces"][(task.arg.scenario, task.arg.variant)] = res["trace"]
+    start = len(base)
+    for name, mod in STUDIES:
+        mine = results[start : start + len(study_tasks[name])]
+        start += len(study_tasks[name])
+        out["periods"] += sum(r.get("periods", 0) for r in mine)
+        out[name] = mod.summarise(mine, quick)
+    return out
+
+
+def find(
+    records: Sequence[dict], scenario: str, variant: str, window: str, ts: float = TS_MAIN
+) -> Optional[dict]:
     """The metrics of one record, or None."""
     for rec in records:
         key = (rec["scenario"], rec["variant"], rec["window"])
@@ -288,31 +276,66 @@ def find(records: Sequence[dict], scenario: str, variant: str, window: str,
     return None
 
 
-def reproduce(out: Any = "reproduce", quick: bool = False, show_progress: bool = True) -> Path:
-    """Run everything; write ``report.md``, ``results.json`` and the figures into ``out``."""
+def reproduce(
+    out: Any = "reproduce",
+    quick: bool = False,
+    show_progress: bool = True,
+    workers: Optional[int] = None,
+    scheduler: Optional[str] = None,
+    engine: str = "auto",
+) -> Path:
+    """Run everything; write ``report.md``, ``results.json`` and the figures into ``out``.
+
+    ``workers`` and ``scheduler`` choose the executor (:func:`pmsm_fcs.sweep.make_executor`),
+    ``engine`` the closed loop (:func:`pmsm_fcs.sweep.engine_name`).
+    """
     from . import __version__
-    from .plotting import report_figures, sweep_figure
+    from .plotting import pareto_figure, report_figures, robustness_figure, sweep_figure
 
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.perf_counter()
-    records, traces, periods = execute(quick, show_progress)
-    figures = report_figures(out_dir, traces, lambda name: scenarios.get(name, quick))
-    series = {VARIANTS[k].label: _series(records, k) for k in sweep_rows(quick)}
+    with sweep.make_executor(workers, scheduler) as executor:
+        res = execute(quick, show_progress, executor, engine)
+        executor_text = executor.description
+    records_ = res["records"]
+    figures = report_figures(out_dir, res["traces"], lambda name: scenarios.get(name, quick))
+    series = {VARIANTS[k].label: _series(records_, k) for k in sweep_rows(quick)}
     sweep_figure(out_dir / "ts_sweep.png", [ts * 1e6 for ts in SAMPLE_TIMES], series)
     figures["sweep"] = "ts_sweep.png"
+    pa = res["pareto"]
+    labels = {c.key: c.label for c in pareto.CURVES if c.key in pa["curves"]}
+    pareto_figure(out_dir / "pareto.png", pa["points"], pa["fronts"], labels)
+    figures["pareto"] = "pareto.png"
+    rb = res["robustness"]
+    robustness_figure(
+        out_dir / "robustness.png",
+        [(f.key, f.label) for f in robustness.FAULTS],
+        {k: v[0] for k, v in robustness.CONTROLLERS.items()},
+        {(r["fault"], r["controller"]): r for r in rb["runs"]},
+        [
+            ("thd50", "THD50 [%]"),
+            ("i_rms_error_a", "current error [A]"),
+            ("e_max_abs_rpm", "|e_max| [rpm]"),
+        ],
+    )
+    figures["robustness"] = "robustness.png"
     elapsed = time.perf_counter() - start
     doc = {
         "version": __version__,
         "quick": quick,
         "elapsed_s": elapsed,
-        "periods_simulated": periods,
+        "periods_simulated": res["periods"],
+        "executor": executor_text,
+        "engine": res["engine"],
         "paper": PAPER,
         "scenarios": {n: scenarios.get(n, quick).to_dict() for n in scenarios.names()},
-        "runs": records,
+        "runs": records_,
+        **{name: res[name] for name, _ in STUDIES},
     }
     (out_dir / "results.json").write_text(json.dumps(doc, indent=1))
-    text = markdown(records, figures, quick, elapsed, periods)
+    run_info = {"executor": executor_text, "engine": res["engine"]}
+    text = markdown(records_, figures, quick, elapsed, res["periods"], res, run_info)
     (out_dir / "report.md").write_text(text)
     return out_dir
 
@@ -323,54 +346,58 @@ def register(subparsers: Any) -> None:
         "reproduce",
         help="run the paper's scenarios; write report.md, results.json and figures",
         description="Simulate the paper's scenarios for MPCC, IM MPCC and IM MPCC+DC and "
-        "compare with the paper's numbers. Needs no configuration.",
+        "compare with the paper's numbers; then the studies beyond the paper (THD against "
+        "switching frequency, IM against the exact search, mismatch and sensor faults). "
+        "Needs no configuration.",
     )
     p.add_argument("--out", default="reproduce", help="output directory (default ./reproduce)")
     p.add_argument("--quick", action="store_true", help="shorter runs (under a minute)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="local worker processes (default: one per CPU; 1 = in this process)",
+    )
+    p.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="ADDRESS",
+        help="send the runs to a Dask cluster, e.g. tcp://host:8786 (needs pmsm-fcs[dask])",
+    )
+    p.add_argument(
+        "--engine",
+        default="auto",
+        choices=sweep.ENGINES,
+        help="closed loop: rust (compiled), python, or auto (rust if built)",
+    )
     p.set_defaults(func=_main)
 
 
 def _main(args: Any) -> int:
-    out = reproduce(args.out, args.quick, not args.no_progress)
+    try:
+        out = reproduce(
+            args.out, args.quick, not args.no_progress, args.workers, args.scheduler, args.engine
+        )
+    except (ParameterError, ModuleNotFoundError) as exc:
+        print(f"pmsm-fcs reproduce: error: {exc}", file=sys.stderr)
+        return 2
     print(f"wrote {out / 'report.md'}, {out / 'results.json'} and the figures")
     return 0
 
 
 # -- the text ---------------------------------------------------------------------------
-def _f(x: Any, nd: int = 3) -> str:
-    return "n/a" if x is None or not math.isfinite(float(x)) else f"{float(x):.{nd}f}"
-
-
-def _abc(d: Optional[dict], nd: int = 3) -> str:
-    return "n/a" if d is None else " / ".join(_f(d[ph], nd) for ph in PHASES)
-
-
-def _mean_abc(d: Optional[dict]) -> Optional[float]:
-    vals = [] if d is None else [d[ph] for ph in PHASES if d[ph] is not None]
-    return float(np.mean(vals)) if vals else None
-
-
-def _rel(new: Optional[float], old: Optional[float]) -> Optional[float]:
-    """Relative change of ``new`` against ``old``, percent."""
-    return None if new is None or old is None or old == 0 else 100.0 * (new - old) / old
+_f, _abc, _rel, _table, _khz = _text.f, _text.abc, _text.rel, _text.table, _text.khz
+_mean_abc = records.mean_abc
 
 
 def _paper_rel(table: str, new: str, old: str) -> float:
     return 100.0 * float(np.mean(PAPER[table][new]) / np.mean(PAPER[table][old]) - 1.0)
 
 
-def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> str:
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    return "\n".join(lines + ["| " + " | ".join(r) + " |" for r in rows]) + "\n"
-
-
-def _khz(m: dict) -> str:
-    return _f(None if m["f_sw_hz"] is None else m["f_sw_hz"] / 1e3, 2)
-
-
-def _steady_rows(records: Sequence[dict], scenario: str, window: str, keys: Sequence[str],
-                 paper: dict) -> list[list[str]]:  # fmt: skip
+def _steady_rows(
+    records: Sequence[dict], scenario: str, window: str, keys: Sequence[str], paper: dict
+) -> list[list[str]]:
     rows = []
     for k in keys:
         m = find(records, scenario, k, window)
@@ -378,32 +405,75 @@ def _steady_rows(records: Sequence[dict], scenario: str, window: str, keys: Sequ
             continue
         sp = m["thd50_spread"]["a"]
         p = paper.get(k)
-        rows.append([
-            VARIANTS[k].label, _abc(m["thd50"]), _abc(dict(zip(PHASES, p))) if p else "-",
-            _abc(m["td"], 2), f"{_f(sp['min'])} to {_f(sp['max'])}", _khz(m),
-            _f(m["speed_ripple_pp_rpm"], 2), _f(m["speed_mean_dev_rpm"], 2),
-            _f(m["torque_ripple_std_nm"]), _f(m["i_q_rms_error_a"]), _f(m["evaluations_mean"], 0),
-        ])  # fmt: skip
+        rows.append(
+            [
+                VARIANTS[k].label,
+                _abc(m["thd50"]),
+                _abc(dict(zip(PHASES, p))) if p else "-",
+                _abc(m["td"], 2),
+                f"{_f(sp['min'])} to {_f(sp['max'])}",
+                _khz(m),
+                _f(m["speed_ripple_pp_rpm"], 2),
+                _f(m["speed_mean_dev_rpm"], 2),
+                _f(m["torque_ripple_std_nm"]),
+                _f(m["i_q_rms_error_a"]),
+                _f(m["evaluations_mean"], 0),
+            ]
+        )
     return rows
 
 
 STEADY_HEADER = (
-    "controller", "THD50 a/b/c [%]", "paper [%]", "TD a/b/c [%]", "THD50 a, sub-windows [%]",
-    "f_sw [kHz]", "speed pp [rpm]", "speed mean dev [rpm]", "torque std [N m]",
-    "iq rms error [A]", "evals/decision",
-)  # fmt: skip
+    "controller",
+    "THD50 a/b/c [%]",
+    "paper [%]",
+    "TD a/b/c [%]",
+    "THD50 a, sub-windows [%]",
+    "f_sw [kHz]",
+    "speed pp [rpm]",
+    "speed mean dev [rpm]",
+    "torque std [N m]",
+    "iq rms error [A]",
+    "evals/decision",
+)
 
-EVENT2_HEADER = ("controller", "e_max on [rpm]", "t_c on [s]", "t_c torque on [s]",
-    "e_max off [rpm]", "t_c off [s]", "t_c torque off [s]")  # fmt: skip
+EVENT2_HEADER = (
+    "controller",
+    "e_max on [rpm]",
+    "t_c on [s]",
+    "t_c torque on [s]",
+    "e_max off [rpm]",
+    "t_c off [s]",
+    "t_c torque off [s]",
+)
 
-OFFSET_HEADER = ("controller", "speed max dev [rpm]", "speed pp [rpm]", "torque max dev [N m]",
-    "torque std [N m]", "paper (experiment)")  # fmt: skip
+OFFSET_HEADER = (
+    "controller",
+    "speed max dev [rpm]",
+    "speed pp [rpm]",
+    "torque max dev [N m]",
+    "torque std [N m]",
+    "paper (experiment)",
+)
 
-EVENT1_HEADER = ("controller", "e_max [rpm]", "t_c speed [s]", "t_c torque [s]",
-    "paper: e_max / t_c speed / t_c torque")  # fmt: skip
+EVENT1_HEADER = (
+    "controller",
+    "e_max [rpm]",
+    "t_c speed [s]",
+    "t_c torque [s]",
+    "paper: e_max / t_c speed / t_c torque",
+)
 
-SWEEP_HEADER = ("controller", "Ts [us]", "THD50 a/b/c [%]", "TD a/b/c [%]", "f_sw [kHz]",
-    "speed pp [rpm]", "torque std [N m]", "iq rms error [A]")  # fmt: skip
+SWEEP_HEADER = (
+    "controller",
+    "Ts [us]",
+    "THD50 a/b/c [%]",
+    "TD a/b/c [%]",
+    "f_sw [kHz]",
+    "speed pp [rpm]",
+    "torque std [N m]",
+    "iq rms error [A]",
+)
 
 
 def _window_note(records: Sequence[dict], scenario: str, window: str) -> str:
@@ -418,8 +488,9 @@ def _window_note(records: Sequence[dict], scenario: str, window: str) -> str:
     )
 
 
-def _event_rows(records: Sequence[dict], scenario: str, events: Sequence[str],
-                paper: Optional[dict] = None) -> list[list[str]]:  # fmt: skip
+def _event_rows(
+    records: Sequence[dict], scenario: str, events: Sequence[str], paper: Optional[dict] = None
+) -> list[list[str]]:
     rows = []
     for k in DYNAMIC:
         row = [VARIANTS[k].label]
@@ -465,8 +536,17 @@ def _thd_verdict(new: dict, old: dict, paper: float) -> tuple[Optional[float], s
 
     A change counts only if it exceeds the window-to-window scatter: when the ranges of
     phase a's THD50 over the disjoint sub-windows overlap, the difference is not resolved.
+    Nor does it count when either window is not steady (the mean speed outside the recovery
+    band): a drifting fundamental spreads into its neighbours, which lowers THD50 (and raises
+    TD) without any change of the current control.
     """
     ours = _rel(_mean_abc(new["thd50"]), _mean_abc(old["thd50"]))
+    drift = max(abs(m["speed_mean_dev_rpm"] or 0.0) for m in (new, old))
+    if drift > SPEED_BAND_RPM:
+        return ours, (
+            f"not comparable (a window is not steady: mean speed {drift:.1f} rpm off the "
+            f"reference, beyond the +-{SPEED_BAND_RPM:g} rpm band)"
+        )
     a, b = new["thd50_spread"]["a"], old["thd50_spread"]["a"]
     if None not in (a["min"], a["max"], b["min"], b["max"]) and (
         a["min"] <= b["max"] and b["min"] <= a["max"]
@@ -478,8 +558,9 @@ def _thd_verdict(new: dict, old: dict, paper: float) -> tuple[Optional[float], s
 def findings(records: Sequence[dict], quick: bool) -> list[str]:
     """Plain sentences comparing our numbers with the paper's claims (computed, not canned)."""
     out = []
-    mp, im, dc, acc, full = (find(records, "steady", k, "load") for k in
-                             ("mpcc", "im", "im_dc", "im_acc", "full2"))  # fmt: skip
+    mp, im, dc, acc, full = (
+        find(records, "steady", k, "load") for k in ("mpcc", "im", "im_dc", "im_acc", "full2")
+    )
     if mp and im:
         paper = _paper_rel("thd_sim", "im", "mpcc")
         ours, verdict = _thd_verdict(im, mp, paper)
@@ -521,8 +602,9 @@ def findings(records: Sequence[dict], quick: bool) -> list[str]:
             f"q-current reference; in this window IM MPCC+DC runs {_f(dc['speed_mean_dev_rpm'], 2)}"
             " rpm off the reference on average (still recovering from the load step, below)."
         )
-    e_im, e_dc, e_bw = (find(records, "experiment", k, "step_up") for k in
-                        ("im", "im_dc", "im_dc_bw"))  # fmt: skip
+    e_im, e_dc, e_bw = (
+        find(records, "experiment", k, "step_up") for k in ("im", "im_dc", "im_dc_bw")
+    )
     if e_im and e_dc:
         ours = _rel(abs(e_dc["e_max_rpm"]), abs(e_im["e_max_rpm"]))
         paper = 100.0 * (4.19 / 8.32 - 1.0)
@@ -599,12 +681,35 @@ def _intro(quick: bool, elapsed: float, periods: int, n_runs: int) -> list[str]:
     ]
 
 
-def markdown(records: Sequence[dict], figures: dict[str, str], quick: bool, elapsed: float,
-             periods: int) -> str:  # fmt: skip
-    """The text of report.md."""
+def markdown(
+    records: Sequence[dict],
+    figures: dict[str, str],
+    quick: bool,
+    elapsed: float,
+    periods: int,
+    studies: Optional[dict[str, Any]] = None,
+    run_info: Optional[dict[str, str]] = None,
+) -> str:
+    """The text of report.md (``studies``: the summaries of :data:`STUDIES`, if run)."""
     g = {n: scenarios.get(n, quick) for n in scenarios.names()}
-    md = _intro(quick, elapsed, periods, len(plan(quick)))
-    md += ["## Findings\n", "\n".join(f"- {s}" for s in findings(records, quick)) + "\n"]
+    studies = studies or {}
+    n_runs = len(plan(quick)) + sum(
+        len(studies[name]["points" if name == "pareto" else "runs"])
+        for name, _ in STUDIES
+        if name in studies
+    )
+    md = _intro(quick, elapsed, periods, n_runs)
+    if run_info:
+        md.append(
+            f"Runs executed by: {run_info['executor']}; closed loop: the "
+            f"{run_info['engine']} engine.\n"
+        )
+    found = findings(records, quick)
+    for name, mod in STUDIES:
+        if name in studies:  # the per-fault list of robustness is in its section
+            brief = mod.headline if mod is robustness else mod.findings
+            found += brief(studies[name])
+    md += ["## Findings\n", "\n".join(f"- {s}" for s in found) + "\n"]
     md += [
         "## 1. Steady state, 1000 rpm, 5 N m, Ts = 30 us (paper Table 2, Fig. 4)\n",
         _table(STEADY_HEADER, _steady_rows(records, "steady", "load", STEADY, PAPER["thd_sim"])),
@@ -642,10 +747,16 @@ def markdown(records: Sequence[dict], figures: dict[str, str], quick: bool, elap
     for k in DYNAMIC:
         m, p = find(records, "experiment", k, "no_load"), PAPER["offsets_exp"].get(k)
         if m is not None:
-            rows.append([VARIANTS[k].label, _f(m["speed_max_dev_rpm"], 2),
-                         _f(m["speed_ripple_pp_rpm"], 2), _f(m["torque_max_dev_nm"]),
-                         _f(m["torque_ripple_std_nm"]),
-                         f"{p[0]} rpm / {p[1]} N m" if p else "-"])  # fmt: skip
+            rows.append(
+                [
+                    VARIANTS[k].label,
+                    _f(m["speed_max_dev_rpm"], 2),
+                    _f(m["speed_ripple_pp_rpm"], 2),
+                    _f(m["torque_max_dev_nm"]),
+                    _f(m["torque_ripple_std_nm"]),
+                    f"{p[0]} rpm / {p[1]} N m" if p else "-",
+                ]
+            )
     w = exp.windows[0]
     md += [
         "## 4. Experiment-like: 1000 rpm, load 0 -> 2 N m (paper Fig. 7-8, Table 3)\n",
@@ -672,15 +783,32 @@ def markdown(records: Sequence[dict], figures: dict[str, str], quick: bool, elap
         for ts in SAMPLE_TIMES:
             m = find(records, "steady", k, "load", ts)
             if m is not None:
-                rows.append([VARIANTS[k].label, f"{ts * 1e6:g}", _abc(m["thd50"], 2),
-                             _abc(m["td"], 2), _khz(m), _f(m["speed_ripple_pp_rpm"], 2),
-                             _f(m["torque_ripple_std_nm"]), _f(m["i_q_rms_error_a"])])  # fmt: skip
+                rows.append(
+                    [
+                        VARIANTS[k].label,
+                        f"{ts * 1e6:g}",
+                        _abc(m["thd50"], 2),
+                        _abc(m["td"], 2),
+                        _khz(m),
+                        _f(m["speed_ripple_pp_rpm"], 2),
+                        _f(m["torque_ripple_std_nm"]),
+                        _f(m["i_q_rms_error_a"]),
+                    ]
+                )
     md += [
         "## 6. Sample times 10, 20, 30, 50 us (steady state, 1000 rpm, 5 N m)\n",
         "The paper does not state its sample time. Same scenario and window as section 1; "
         "the speed loop runs every 10 current periods at every sample time.\n",
         _table(SWEEP_HEADER, rows),
         f"![sample-time sweep]({figures['sweep']})\n" if "sweep" in figures else "",
+    ]
+    if "pareto" in studies:
+        md += pareto.markdown(studies["pareto"], figures.get("pareto"))
+    if "agreement" in studies:
+        md += agreement.markdown(studies["agreement"])
+    if "robustness" in studies:
+        md += robustness.markdown(studies["robustness"], figures.get("robustness"))
+    md += [
         "## How the numbers are made\n",
         "Each period k: sample the currents, speed and angle at t_k; every 10th period run "
         "the speed loop (iq* from the PI or ESO, id* = 0); decide with u(k), the state the "
@@ -688,7 +816,10 @@ def markdown(records: Sequence[dict], figures: dict[str, str], quick: bool, elap
         "computation delay); integrate the plant (RK4, 4 substeps per period) with the "
         "alpha-beta voltage of u(k) held. Every run starts at rest with the speed reference "
         "stepped at t = 0. Scenario timings are in results.json (`scenarios`); the code is "
-        "`pmsm_fcs.simulation`, `pmsm_fcs.scenarios`, `pmsm_fcs.metrics`.\n",
+        "`pmsm_fcs.simulation` (the loop in Python) or `pmsm_fcs.engine` (the same loop in "
+        "Rust), `pmsm_fcs.scenarios`, `pmsm_fcs.metrics`, `pmsm_fcs.records`; the studies "
+        "beyond the paper are `pmsm_fcs.pareto`, `pmsm_fcs.agreement` and "
+        "`pmsm_fcs.robustness`, every run one task of `pmsm_fcs.sweep`.\n",
         "## results.json\n",
         JSON_DOC,
     ]

@@ -15,7 +15,9 @@ shorter ones (same events, shorter settling and windows) for ``reproduce --quick
 
 The load of ``thd50hz`` is 2 N m, the load step of the paper's experiment (Table 4 does not
 state its load). ``overcurrent`` is not in the paper: its speed steps ask for far more
-than ``i_max`` (robustness, issue 5).
+than ``i_max`` (robustness, issue 5). ``robustness`` is not in the paper either: one load
+step (its dip) followed by a steady window under load, the run of the model-mismatch and
+sensor-fault studies (:mod:`pmsm_fcs.robustness`).
 
 References
 ----------
@@ -215,6 +217,19 @@ def _thd50hz(t_end: float, w: float) -> Scenario:
     )
 
 
+def _robustness(t_on: float, t_event: float, t_end: float) -> Scenario:
+    return Scenario(
+        name="robustness",
+        description="1000 rpm; load 0 -> 5 N m: the step's dip, then steady metrics under load "
+        "(model mismatch and sensor faults, not in the paper)",
+        speed_rpm=Steps(1000.0),
+        load_nm=Steps(0.0, ((t_on, 5.0),)),
+        t_end=t_end,
+        windows=(Window("load", t_event, t_end),),
+        events=(Event("step_up", t_on, t_event),),
+    )
+
+
 def _overcurrent(t_end: float) -> Scenario:
     return Scenario(
         name="overcurrent",
@@ -234,6 +249,7 @@ PRESETS: dict[str, Scenario] = {
         _experiment(t_on=0.4, t_end=1.6, w0=0.2),
         _thd50hz(t_end=1.0, w=0.4),
         _overcurrent(t_end=0.8),
+        _robustness(t_on=0.4, t_event=1.0, t_end=1.4),
     )
 }
 #: Shorter versions (``reproduce --quick``, tests): same events, less settling.
@@ -245,6 +261,7 @@ QUICK_PRESETS: dict[str, Scenario] = {
         _experiment(t_on=0.25, t_end=0.65, w0=0.15),
         _thd50hz(t_end=0.45, w=0.2),
         _overcurrent(t_end=0.5),
+        _robustness(t_on=0.25, t_event=0.5, t_end=0.65),
     )
 }
 

@@ -1,0 +1,379 @@
+"""THD against switching frequency: who is best at equal average device switching frequency.
+
+The paper compares its controllers at equal sample time, where they do not switch equally
+often (section 1 of the report). A fair comparison holds the switching frequency equal:
+every strategy (one curve each) is run over a grid of sample times ``Ts`` and switching-effort
+weights ``lambda_sw`` (SPEC 4), each run gives a point (``f_sw``, THD), and the curves are
+compared along their Pareto fronts at common ``f_sw``.
+
+- Operating point: the ``steady`` scenario's window at 1000 rpm, 5 N m (the report's
+  section 1), closed speed loop.
+- ``lambda_sw = c * di_1`` with ``di_1 = (2/3) Vdc Ts / min(Ld, Lq)``, the largest current
+  change one active vector makes in one period: the penalty of a leg transition is then the
+  same fraction of the ripple at every ``Ts``, so one grid of ``c`` serves all sample times
+  (a fixed ``lambda_sw`` in amperes would freeze a single-step controller at small ``Ts``,
+  where no switch buys back more than ``di_1``).
+- A point counts only if the drive holds its operating point: the mean speed within
+  :data:`HOLD_RPM` of the reference and a valid THD on every phase. A too large weight
+  makes a short-horizon controller stop switching when the one-step gain of a switch is
+  below its price; those points are listed as lost. The ESO curve uses the bandwidth gains:
+  with the paper's observer gains the speed is still recovering from the load step in the
+  window.
+- Front: the points no other point of the curve beats in both ``f_sw`` and THD; a curve's
+  THD at a given ``f_sw`` is interpolated linearly in ``f_sw`` between neighbouring front
+  points (never extrapolated).
+
+References
+----------
+SPEC 4 (``lambda_sw``), 8 (THD, ``f_sw``); issue 6 ("who is best at equal switching
+frequency"); paper Table 2 (the equal-``Ts`` comparison this replaces).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+
+from . import _text as tx
+from . import metrics, records, scenarios, sweep
+from .scenarios import SPEED_BAND_RPM
+from .simulation import rad_s_to_rpm
+
+#: A point counts when its mean speed in the window is this close to the reference [rpm]:
+#: the recovery band of the load steps, so the window is steady (a drifting speed smears the
+#: fundamental, and THD50 of a smeared window is lower than of a steady one).
+HOLD_RPM = SPEED_BAND_RPM
+#: Sample times [s] and switching weights c (lambda_sw = c di_1) of the full and quick grids.
+TS_GRID = (10e-6, 15e-6, 20e-6, 30e-6, 40e-6, 60e-6, 80e-6)
+C_GRID = (0.0, 0.1, 0.2, 0.3, 0.5, 0.8)
+TS_GRID_QUICK = (15e-6, 30e-6, 60e-6)
+C_GRID_QUICK = (0.0, 0.2, 0.5)
+#: Candidate switching frequencies [Hz] of the equal-f_sw table.
+TARGETS_HZ = (1e3, 1.5e3, 2e3, 3e3, 4e3, 5e3, 6e3, 8e3, 10e3, 12e3, 15e3, 20e3, 25e3)
+MEASURES = ("thd50", "td")
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One strategy of the comparison (current controller + speed loop)."""
+
+    key: str
+    label: str
+    strategy: str
+    horizon: int
+    speed_loop: str = "pi"
+    eso: str = "paper"
+    #: Rough evaluations per decision, to start the dearest runs first.
+    cost: float = 8.0
+
+
+CURVES = (
+    Curve("single", "MPCC (single step)", "single", 1, cost=8),
+    Curve("im2", "IM-2 (paper)", "im", 2, cost=24),
+    Curve("im2_dc", "IM-2 + ESO (w0 = 5 alpha)", "im", 2, "eso", "bandwidth", cost=24),
+    Curve("full2", "full-2", "full", 2, cost=72),
+    Curve("full3", "full-3", "full", 3, cost=584),
+    Curve("bnb5", "bnb-5 (exact)", "bnb", 5, cost=700),
+)
+
+
+def bnb_available() -> bool:
+    """Whether the compiled core has the exact branch-and-bound strategy ``"bnb"``."""
+    from . import _core
+
+    try:
+        _core.Controller(_core.MotorParams.paper(), strategy="bnb", horizon=5)
+    except (ValueError, TypeError):
+        return False
+    return True
+
+
+def curves() -> tuple[Curve, ...]:
+    """The curves this build can run (``bnb-5`` only where the core has ``"bnb"``)."""
+    have_bnb = bnb_available()
+    return tuple(c for c in CURVES if c.strategy != "bnb" or have_bnb)
+
+
+def lambda_sw(motor: Any, ts: float, c: float) -> float:
+    """``c di_1``, with ``di_1 = (2/3) Vdc ts / min(Ld, Lq)`` (module docstring) [A]."""
+    return c * (2.0 / 3.0) * motor.vdc * ts / min(motor.ld, motor.lq)
+
+
+@dataclass(frozen=True)
+class Point:
+    """One run of the sweep: a curve at one sample time and one switching weight."""
+
+    curve: Curve
+    ts: float
+    c: float
+    quick: bool
+    engine: str = "auto"
+
+
+def run_point(point: Point) -> dict[str, Any]:
+    """Simulate one point; its switching frequency, THD and whether it holds (a sweep task)."""
+    from . import _core
+
+    s = scenarios.get("steady", point.quick)
+    w = next(x for x in s.windows if x.name == "load")
+    motor = _core.MotorParams.paper()
+    cv = point.curve
+    lam = lambda_sw(motor, point.ts, point.c)
+    cfg = s.config(
+        motor,
+        strategy=cv.strategy,
+        horizon=cv.horizon,
+        speed_loop=cv.speed_loop,
+        eso=cv.eso,
+        ts=point.ts,
+        lambda_sw=lam,
+    )
+    run = sweep.simulate(cfg, point.engine)
+    r = run.window(w.t0, w.t1)
+    ref_rpm = s.speed_rpm_at(w.t0)
+    dev = float(np.mean(rad_s_to_rpm(r.w_m))) - ref_rpm
+    out: dict[str, Any] = {
+        "curve": cv.key,
+        "ts": point.ts,
+        "c": point.c,
+        "lambda_sw": lam,
+        "f_sw_hz": records.num(metrics.switching_frequency(r.state, r.ts)),
+        "speed_mean_dev_rpm": dev,
+        "evaluations_mean": float(np.mean(r.evaluations)),
+        "thd50": None,
+        "td": None,
+        "holds": False,
+        "reason": "",
+        "periods": len(run),
+    }
+    if abs(dev) > HOLD_RPM:
+        out["reason"] = f"mean speed {dev:+.0f} rpm off the reference"
+        return out
+    m = records.window_metrics(r, s.load_at(w.t0), motor.p)
+    if not all(m["thd_valid"].values()):
+        out["reason"] = "THD not valid: " + m["thd_reason"]["a"]
+        return out
+    out.update(
+        thd50=records.mean_abc(m["thd50"]),
+        td=records.mean_abc(m["td"]),
+        holds=True,
+        i_q_rms_error_a=m["i_q_rms_error_a"],
+        torque_ripple_std_nm=m["torque_ripple_std_nm"],
+        # Scatter over disjoint sub-windows (phase a), relative: the resolution of a comparison.
+        scatter={k: _rel_std(m[k + "_spread"]["a"]) for k in MEASURES},
+    )
+    return out
+
+
+def _rel_std(spread: dict[str, Any]) -> Optional[float]:
+    if spread["std"] is None or not spread["mean"]:
+        return None
+    return float(spread["std"] / spread["mean"])
+
+
+def tasks(quick: bool, engine: str) -> list[sweep.Task]:
+    """The sweep: every curve this build has, over the (quick) grid of Ts and c."""
+    t_end = scenarios.get("steady", quick).t_end
+    grid_ts, grid_c = (TS_GRID_QUICK, C_GRID_QUICK) if quick else (TS_GRID, C_GRID)
+    return [
+        sweep.Task(
+            run_point,
+            Point(cv, ts, c, quick, engine),
+            cost=t_end / ts * cv.cost,
+            label=f"pareto {cv.key} ts={ts * 1e6:g}us c={c:g}",
+        )
+        for cv in curves()
+        for ts in grid_ts
+        for c in grid_c
+    ]
+
+
+def front(points: Sequence[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The non-dominated points of ``(f_sw, y)`` pairs (lower is better in both), by f_sw.
+
+    Along the result, ``f_sw`` rises and ``y`` falls strictly.
+    """
+    pts = sorted((float(f), float(y)) for f, y in points if math.isfinite(f) and math.isfinite(y))
+    out: list[tuple[float, float]] = []
+    for f, y in pts:
+        # Sorted by f, then y: a point is on the front iff it beats every cheaper point.
+        if not out or y < out[-1][1]:
+            out.append((f, y))
+    return out
+
+
+def at(fr: Sequence[tuple[float, float]], f_sw: float) -> Optional[float]:
+    """``y`` of a front at ``f_sw``, linear between its points; None outside its range."""
+    if not fr or not (fr[0][0] <= f_sw <= fr[-1][0]):
+        return None
+    fs = [p[0] for p in fr]
+    ys = [p[1] for p in fr]
+    return float(np.interp(f_sw, fs, ys))
+
+
+def summarise(results: Sequence[dict[str, Any]], quick: bool) -> dict[str, Any]:
+    """Fronts, the equal-f_sw table and its winners, from the points of :func:`tasks`."""
+    keys = [c.key for c in CURVES if any(r["curve"] == c.key for r in results)]
+    fronts = {
+        m: {
+            k: front([(r["f_sw_hz"], r[m]) for r in results if r["curve"] == k and r["holds"]])
+            for k in keys
+        }
+        for m in MEASURES
+    }
+    table: dict[str, Any] = {}
+    resolution = {}
+    for m in MEASURES:
+        sc = [r["scatter"][m] for r in results if r["holds"] and r["scatter"][m] is not None]
+        resolution[m] = float(np.median(sc)) if sc else 0.0
+        rows = []
+        for target in TARGETS_HZ:
+            vals = {k: at(fronts[m][k], target) for k in keys}
+            have = {k: v for k, v in vals.items() if v is not None}
+            if len(have) < 2:
+                continue
+            ranked = sorted(have, key=lambda k: have[k])
+            best = have[ranked[0]]
+            rows.append(
+                {
+                    "f_sw_hz": target,
+                    "values": vals,
+                    "best": ranked[0],
+                    "margin": have[ranked[1]] / best - 1.0,
+                    "tied": [k for k in ranked if have[k] / best - 1.0 <= resolution[m]],
+                }
+            )
+        table[m] = rows
+    return {
+        "quick": quick,
+        "bnb_available": any(r["curve"] == "bnb5" for r in results),
+        "hold_rpm": HOLD_RPM,
+        "grid": {
+            "ts": list(TS_GRID_QUICK if quick else TS_GRID),
+            "c": list(C_GRID_QUICK if quick else C_GRID),
+        },
+        "curves": keys,
+        "points": list(results),
+        "fronts": {m: {k: [list(p) for p in v] for k, v in fr.items()} for m, fr in fronts.items()},
+        "equal_fsw": table,
+        "resolution": resolution,
+    }
+
+
+_LABEL = {c.key: c.label for c in CURVES}
+
+
+def _wins(rows: Sequence[dict]) -> str:
+    """Who is lowest how often; a lead inside the resolution counts as a tie."""
+    counts: dict[str, int] = {}
+    for row in rows:
+        key = row["best"] if len(row["tied"]) == 1 else "tie"
+        counts[key] = counts.get(key, 0) + 1
+    ranked = sorted(counts.items(), key=lambda kv: -kv[1])
+    return ", ".join(f"{_LABEL.get(k, 'a tie')} at {n}" for k, n in ranked) + f" of {len(rows)}"
+
+
+def findings(summary: dict[str, Any]) -> list[str]:
+    """Sentences on who wins at equal f_sw (computed from the table)."""
+    out = []
+    for m, name in (("thd50", "THD50"), ("td", "TD")):
+        rows = summary["equal_fsw"][m]
+        if not rows:
+            continue
+        res = 100 * summary["resolution"][m]
+        out.append(
+            f"**Equal switching frequency, {name}:** lowest {_wins(rows)} compared frequencies "
+            f"({tx.f(rows[0]['f_sw_hz'] / 1e3, 1)} to {tx.f(rows[-1]['f_sw_hz'] / 1e3, 1)} kHz; "
+            f"a lead below {res:.1f} %, the median sub-window scatter, is a tie)."
+        )
+    rows = summary["equal_fsw"]["td"]
+    pair = [r for r in rows if r["values"].get("im2") and r["values"].get("single")]
+    if pair:
+        ratios = [r["values"]["im2"] / r["values"]["single"] - 1.0 for r in pair]
+        out.append(
+            f"**IM-2 (paper) against single-step MPCC at equal f_sw:** TD "
+            f"{tx.signed(100 * min(ratios))} to {tx.signed(100 * max(ratios))} over "
+            f"{len(pair)} frequencies ({tx.f(pair[0]['f_sw_hz'] / 1e3, 1)} to "
+            f"{tx.f(pair[-1]['f_sw_hz'] / 1e3, 1)} kHz)."
+        )
+    if not summary["bnb_available"]:
+        out.append("*bnb-5 is missing: this build's core has no strategy 'bnb'.*")
+    return out
+
+
+def markdown(summary: dict[str, Any], figure: Optional[str]) -> list[str]:
+    """The report section."""
+    keys = summary["curves"]
+    grid = summary["grid"]
+    md = [
+        "## 7. THD against switching frequency: who is best at equal f_sw\n",
+        f"Each curve is one controller swept over Ts = "
+        f"{', '.join(f'{t * 1e6:g}' for t in grid['ts'])} us and lambda_sw = c di_1 with c = "
+        f"{', '.join(f'{c:g}' for c in grid['c'])}, where di_1 = (2/3) Vdc Ts / L is the current "
+        "change of one active vector in one period (so the weight is the same fraction of the "
+        "ripple at every Ts). Operating point: section 1's window (1000 rpm, 5 N m). A point "
+        f"counts if its mean speed in the window is within {summary['hold_rpm']:g} rpm of the "
+        "reference (a steady window) and every phase has a valid THD. The ESO curve uses the "
+        "bandwidth gains (w0 = 5 alpha): with the paper's gains the speed is still recovering "
+        "from the load step in this window (section 1), which is no steady point. Values "
+        "below are interpolated linearly along each curve's Pareto front (its non-dominated "
+        "points), never extrapolated; "
+        "`-`: outside the curve's range. THD50 and TD in percent, mean of the three phases. "
+        "Curves whose values lie within the resolution of the lowest (the median over all "
+        "points of the relative std of phase a's value over 4 disjoint sub-windows: "
+        f"THD50 {100 * summary['resolution']['thd50']:.1f} %, TD "
+        f"{100 * summary['resolution']['td']:.1f} %) tie with it.\n",
+    ]
+    if not summary["bnb_available"]:
+        md.append("bnb-5 is not in this table: the compiled core has no strategy 'bnb' yet.\n")
+    for m, name in (("thd50", "THD50"), ("td", "TD (all distortion up to Nyquist)")):
+        rows = []
+        for row in summary["equal_fsw"][m]:
+            vals = row["values"]
+            if len(row["tied"]) == 1:
+                best = f"{_LABEL[row['best']]} (next +{100 * row['margin']:.0f} %)"
+            else:
+                best = "tie: " + ", ".join(_LABEL[k] for k in row["tied"])
+            cells = [tx.f(vals[k], 2) if vals[k] is not None else "-" for k in keys]
+            rows.append([tx.f(row["f_sw_hz"] / 1e3, 1), *cells, best])
+        md += [
+            f"{name} at equal f_sw:\n",
+            tx.table(["f_sw [kHz]"] + [_LABEL[k] for k in keys] + ["lowest"], rows),
+        ]
+    lost = [p for p in summary["points"] if not p["holds"]]
+    if lost:
+        by: dict[str, list[str]] = {}
+        for p in lost:
+            by.setdefault(p["curve"], []).append(f"{p['ts'] * 1e6:g} us / c = {p['c']:g}")
+        md.append(
+            "Points without a steady operating point (left out): "
+            + "; ".join(f"{_LABEL[k]}: {', '.join(v)}" for k, v in by.items())
+            + ". Too large a weight stops a short horizon from switching at all once one "
+            "switch gains less than its price within the horizon.\n"
+        )
+    if figure:
+        md.append(f"![THD against switching frequency]({figure})\n")
+    return md
+
+
+__all__ = [
+    "CURVES",
+    "C_GRID",
+    "HOLD_RPM",
+    "TS_GRID",
+    "Curve",
+    "Point",
+    "at",
+    "bnb_available",
+    "curves",
+    "front",
+    "lambda_sw",
+    "markdown",
+    "run_point",
+    "summarise",
+    "tasks",
+]

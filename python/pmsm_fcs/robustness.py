@@ -1,0 +1,354 @@
+"""What degrades under model mismatch and sensor faults, for MPCC, IM MPCC and IM MPCC+DC.
+
+Each fault is run on the ``robustness`` scenario (1000 rpm, load 0 -> 5 N m: the step's dip
+``e_max`` and recovery ``t_c``, then a steady window under load) and compared with the
+clean run of the same controller:
+
+- model mismatch, one parameter at a time, the controllers' model (current prediction and
+  speed-loop tuning) off from the plant's: L (Ld and Lq together) -30 % and +30 %, psi_f
+  -20 % and +20 %, Rs -50 % and +50 %, J x0.5 and x2 (:data:`MISMATCHES`);
+- sensor faults (:data:`SENSOR_FAULTS`): Gaussian noise on each phase current, on the
+  speed, on the electrical angle, and a constant offset of the phase-a current sensor.
+
+A metric *degrades* when it is worse than the clean run's by more than
+:data:`DEGRADE_FRACTION` of it (THD50 also only outside the clean run's sub-window range):
+THD50, TD, current tracking error (RMS of ``|i* - i|`` on the true currents), speed ripple
+(peak to peak), torque ripple (std), ``|e_max|`` and ``t_c``.
+
+References
+----------
+SPEC 1 (separate controller and plant parameters), 8 (metrics); paper eq. 4-7 (the
+prediction the mismatch falsifies), 22-24 (ESO); issue 5 ("the report states what
+degrades") and issue 6 (the mismatch table and figure).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from . import _text as tx
+from . import records, scenarios, sweep
+from .simulation import rpm_to_rad_s
+
+#: The three controllers of the paper: (label, strategy, horizon, speed loop).
+CONTROLLERS = {
+    "mpcc": ("MPCC", "single", 1, "pi"),
+    "im": ("IM MPCC", "im", 2, "pi"),
+    "im_dc": ("IM MPCC+DC", "im", 2, "eso"),
+}
+#: Worse than clean by more than this fraction counts as degraded.
+DEGRADE_FRACTION = 0.10
+
+
+@dataclass(frozen=True)
+class Fault:
+    """One deviation from the clean run: scaled controller parameters or sensor errors."""
+
+    key: str
+    label: str
+    kind: str  # "clean", "mismatch" or "sensor"
+    scale: tuple[tuple[str, float], ...] = ()
+    sensor: tuple[tuple[str, Any], ...] = ()
+
+
+CLEAN = Fault("clean", "clean", "clean")
+MISMATCHES = (
+    Fault("l-30", "L -30 %", "mismatch", (("ld", 0.7), ("lq", 0.7))),
+    Fault("l+30", "L +30 %", "mismatch", (("ld", 1.3), ("lq", 1.3))),
+    Fault("psi-20", "psi -20 %", "mismatch", (("psi_f", 0.8),)),
+    Fault("psi+20", "psi +20 %", "mismatch", (("psi_f", 1.2),)),
+    Fault("r-50", "R -50 %", "mismatch", (("rs", 0.5),)),
+    Fault("r+50", "R +50 %", "mismatch", (("rs", 1.5),)),
+    Fault("j_x0.5", "J x0.5", "mismatch", (("j", 0.5),)),
+    Fault("j_x2", "J x2", "mismatch", (("j", 2.0),)),
+)
+#: Sensor errors: 0.05 A is 0.5 % of i_max (a 12-bit converter over +-20 A with Hall-sensor
+#: noise); 1 rpm of speed noise; 0.005 rad (0.3 deg electrical) of angle noise; an offset of
+#: 1 % of i_max on phase a.
+SENSOR_FAULTS = (
+    Fault("i_noise", "current noise 0.05 A", "sensor", sensor=(("current_noise_std", 0.05),)),
+    Fault(
+        "w_noise", "speed noise 1 rpm", "sensor", sensor=(("speed_noise_std", rpm_to_rad_s(1.0)),)
+    ),
+    Fault("th_noise", "angle noise 0.005 rad", "sensor", sensor=(("angle_noise_std", 0.005),)),
+    Fault(
+        "offset", "phase-a offset 0.1 A", "sensor", sensor=(("current_offset", (0.1, 0.0, 0.0)),)
+    ),
+)
+FAULTS = (CLEAN, *MISMATCHES, *SENSOR_FAULTS)
+_FAULT = {f.key: f for f in FAULTS}
+
+#: (key, label, unit, decimals) of the metrics compared; lower is better for all of them.
+METRICS = (
+    ("thd50", "THD50", "%", 2),
+    ("td", "TD", "%", 2),
+    ("i_rms_error_a", "current error", "A", 3),
+    ("speed_ripple_pp_rpm", "speed ripple pp", "rpm", 2),
+    ("torque_ripple_std_nm", "torque ripple std", "N m", 3),
+    ("e_max_abs_rpm", "|e_max|", "rpm", 2),
+    ("t_c_s", "t_c", "s", 3),
+)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run: a controller of :data:`CONTROLLERS` with one fault of :data:`FAULTS`."""
+
+    controller: str
+    fault: str
+    quick: bool
+    engine: str = "auto"
+
+
+def config(case: Case) -> Any:
+    """The :class:`~pmsm_fcs.simulation.SimConfig` of one case."""
+    from . import _core
+
+    motor = _core.MotorParams.paper()
+    fault = _FAULT[case.fault]
+    _, strategy, horizon, loop = CONTROLLERS[case.controller]
+    ctrl = motor.replace(**{name: getattr(motor, name) * k for name, k in fault.scale})
+    s = scenarios.get("robustness", case.quick)
+    return s.config(
+        motor,
+        strategy=strategy,
+        horizon=horizon,
+        speed_loop=loop,
+        controller_motor=ctrl,
+        seed=1,
+        **dict(fault.sensor),
+    )
+
+
+def run_case(case: Case) -> dict[str, Any]:
+    """Simulate one case; its steady and load-step metrics (a sweep task)."""
+    import numpy as np
+
+    s = scenarios.get("robustness", case.quick)
+    r = sweep.simulate(config(case), case.engine)
+    recs = records.scenario_records(s, r, {"controller": case.controller, "fault": case.fault})
+    steady = next(x["metrics"] for x in recs if x["window"] == "load")
+    step = next(x["metrics"] for x in recs if x["window"] == "step_up")
+    w = next(x for x in s.windows if x.name == "load")
+    rw = r.window(w.t0, w.t1)
+    err = np.sqrt(np.mean((rw.i_d_ref - rw.i_d) ** 2 + (rw.i_q_ref - rw.i_q) ** 2))
+    e_max = step["e_max_rpm"]
+    return {
+        "controller": case.controller,
+        "fault": case.fault,
+        "thd50": records.mean_abc(steady["thd50"]),
+        "td": records.mean_abc(steady["td"]),
+        "thd50_range_a": [steady["thd50_spread"]["a"]["min"], steady["thd50_spread"]["a"]["max"]],
+        "i_rms_error_a": records.num(err),
+        "speed_ripple_pp_rpm": steady["speed_ripple_pp_rpm"],
+        "speed_mean_dev_rpm": steady["speed_mean_dev_rpm"],
+        "speed_max_dev_rpm": steady["speed_max_dev_rpm"],
+        "torque_ripple_std_nm": steady["torque_ripple_std_nm"],
+        "f_sw_hz": steady["f_sw_hz"],
+        "e_max_rpm": e_max,
+        "e_max_abs_rpm": None if e_max is None else abs(e_max),
+        "t_c_s": step["t_c_s"] if step["speed_settled"] else math.inf,
+        "limited_fraction": steady["limited_fraction"],
+        "periods": len(r),
+    }
+
+
+def tasks(quick: bool, engine: str) -> list[sweep.Task]:
+    """Every controller with every fault (the clean runs included)."""
+    return [
+        sweep.Task(
+            run_case,
+            Case(c, f.key, quick, engine),
+            cost=2.0 if c != "mpcc" else 1.0,
+            label=f"robustness {c} {f.key}",
+        )
+        for c in CONTROLLERS
+        for f in FAULTS
+    ]
+
+
+def _worse(metric: str, new: Optional[float], clean: dict[str, Any]) -> Optional[float]:
+    """Relative worsening of ``new`` against the clean run (None: not comparable)."""
+    old = clean[metric]
+    if new is None or old is None:
+        return None
+    if math.isinf(new) or math.isinf(old):
+        return math.inf if math.isinf(new) and not math.isinf(old) else None
+    if old == 0:
+        return None
+    return (new - old) / abs(old)
+
+
+def degrades(metric: str, run: dict[str, Any], clean: dict[str, Any]) -> bool:
+    """Whether ``metric`` of ``run`` is worse than the clean run's (module docstring)."""
+    w = _worse(metric, run[metric], clean)
+    if w is None or w <= DEGRADE_FRACTION:
+        return False
+    if metric == "thd50":  # also beyond the clean window-to-window scatter
+        hi = clean["thd50_range_a"][1]
+        return hi is None or run["thd50"] > hi
+    return True
+
+
+def summarise(results: Sequence[dict[str, Any]], quick: bool = False) -> dict[str, Any]:
+    """The runs by (fault, controller), and per fault the metrics that degrade."""
+    by = {(r["fault"], r["controller"]): r for r in results}
+    changes = {}
+    for f in FAULTS[1:]:
+        for c in CONTROLLERS:
+            run, clean = by.get((f.key, c)), by.get(("clean", c))
+            if run is None or clean is None:
+                continue
+            changes[f"{f.key}/{c}"] = {
+                m: {"worse_by": _worse(m, run[m], clean), "degrades": degrades(m, run, clean)}
+                for m, *_ in METRICS
+            }
+    return {
+        "quick": quick,
+        "runs": list(results),
+        "changes": changes,
+        "degrade_fraction": DEGRADE_FRACTION,
+    }
+
+
+def _val(x: Any, nd: int) -> str:
+    if x is not None and math.isinf(x):
+        return "not settled"
+    return tx.f(x, nd)
+
+
+def headline(summary: dict[str, Any], n: int = 3) -> list[str]:
+    """One sentence for the report's findings: stability and the largest degradations."""
+    by = {(r["fault"], r["controller"]): r for r in summary["runs"]}
+    faulty = [r for r in summary["runs"] if r["fault"] != "clean"]
+    if not faulty:
+        return []
+    dev = max(r["speed_max_dev_rpm"] for r in faulty if r["speed_max_dev_rpm"] is not None)
+    worst = []
+    for key, ch in summary["changes"].items():
+        fault, c = key.split("/")
+        for m, v in ch.items():
+            w = v["worse_by"]
+            if v["degrades"] and w is not None and math.isfinite(w):
+                worst.append((w, fault, c, m))
+    worst.sort(reverse=True)
+    label = {m: (lab, unit, nd) for m, lab, unit, nd in METRICS}
+    parts = []
+    for w, fault, c, m in worst[:n]:
+        lab, unit, nd = label[m]
+        parts.append(
+            f"{lab} of {CONTROLLERS[c][0]} under {_FAULT[fault].label} "
+            f"({_val(by[('clean', c)][m], nd)} -> {_val(by[(fault, c)][m], nd)} {unit}, "
+            f"{100 * w:+.0f} %)"
+        )
+    unsettled = sorted(
+        {
+            f"{CONTROLLERS[r['controller']][0]} ({_FAULT[r['fault']].label})"
+            for r in faulty
+            if math.isinf(r["t_c_s"]) and not math.isinf(by[("clean", r["controller"])]["t_c_s"])
+        }
+    )
+    text = (
+        f"**Mismatch and sensor faults (section 9):** in {len(faulty)} faulty runs the speed "
+        f"stays within {tx.f(dev, 1)} rpm of the reference in the steady window under load. "
+        + ("Largest degradations: " + "; ".join(parts) + "." if parts else "Nothing degrades.")
+    )
+    if unsettled:
+        text += " No recovery within the run, unlike the clean one: " + ", ".join(unsettled) + "."
+    return [text]
+
+
+def findings(summary: dict[str, Any]) -> list[str]:
+    """Per fault: what degrades, by how much, for which controller (computed)."""
+    by = {(r["fault"], r["controller"]): r for r in summary["runs"]}
+    out = []
+    for f in FAULTS[1:]:
+        parts = []
+        for m, label, unit, nd in METRICS:
+            hit = [
+                c
+                for c in CONTROLLERS
+                if summary["changes"].get(f"{f.key}/{c}", {}).get(m, {}).get("degrades")
+            ]
+            if not hit:
+                continue
+            vals = ", ".join(
+                f"{CONTROLLERS[c][0]} {_val(by[('clean', c)][m], nd)} -> "
+                f"{_val(by[(f.key, c)][m], nd)}"
+                for c in hit
+            )
+            parts.append(f"{label} ({vals} {unit})")
+        stable = all(
+            (by.get((f.key, c)) or {}).get("speed_max_dev_rpm") is not None
+            and by[(f.key, c)]["speed_max_dev_rpm"] < 0.05 * 1000.0
+            for c in CONTROLLERS
+        )
+        what = "; ".join(parts) if parts else f"nothing by more than {100 * DEGRADE_FRACTION:g} %"
+        note = "" if stable else " The speed leaves +-5 % of the reference in the window."
+        out.append(f"**{f.label}:** degrades {what}.{note}")
+    return out
+
+
+def markdown(summary: dict[str, Any], figure: Optional[str]) -> list[str]:
+    """The report section: one table per controller, the findings, the figure."""
+    by = {(r["fault"], r["controller"]): r for r in summary["runs"]}
+    header = (
+        ["case"]
+        + [f"{label} [{unit}]" for _, label, unit, _ in METRICS]
+        + ["speed mean dev [rpm]", "f_sw [kHz]"]
+    )
+    md = [
+        "## 9. Model mismatch and sensor faults: what degrades\n",
+        "Scenario `robustness`: 1000 rpm, load 0 -> 5 N m; e_max and t_c of the step (speed "
+        f"band +-{scenarios.SPEED_BAND_RPM:g} rpm), the other metrics in the steady window "
+        "under load afterwards. Mismatch: the controllers' model (current prediction and "
+        "speed-loop tuning) has the stated parameter off from the plant's, one at a time. "
+        "Sensor faults: Gaussian noise on each phase current, the speed or the angle, or a "
+        "constant offset on the phase-a current sensor (seeded). Current error: RMS of "
+        "|i* - i| on the true dq currents. Bold: worse than the clean run by more than "
+        f"{100 * summary['degrade_fraction']:g} % (THD50 also beyond the clean run's sub-window "
+        "range).\n",
+    ]
+    for c, (label, *_rest) in CONTROLLERS.items():
+        rows = []
+        for f in FAULTS:
+            run = by.get((f.key, c))
+            if run is None:
+                continue
+            ch = summary["changes"].get(f"{f.key}/{c}", {})
+            cells = []
+            for m, _, _, nd in METRICS:
+                text = _val(run[m], nd)
+                cells.append(f"**{text}**" if ch.get(m, {}).get("degrades") else text)
+            rows.append(
+                [
+                    f.label,
+                    *cells,
+                    tx.f(run["speed_mean_dev_rpm"], 2),
+                    tx.f(None if run["f_sw_hz"] is None else run["f_sw_hz"] / 1e3, 2),
+                ]
+            )
+        md += [f"{label}:\n", tx.table(header, rows)]
+    md += ["What degrades:\n", "\n".join(f"- {s}" for s in findings(summary)) + "\n"]
+    if figure:
+        md.append(f"![mismatch and sensor faults]({figure})\n")
+    return md
+
+
+__all__ = [
+    "CONTROLLERS",
+    "FAULTS",
+    "MISMATCHES",
+    "SENSOR_FAULTS",
+    "Case",
+    "Fault",
+    "config",
+    "degrades",
+    "markdown",
+    "run_case",
+    "summarise",
+    "tasks",
+]
