@@ -269,13 +269,15 @@ def test_robustness_table_and_what_degrades(quick):
 
 
 def test_degrades_rule():
-    clean = {"td": 5.0, "thd50": 1.0, "thd50_range_a": [0.9, 1.3], "t_c_s": 0.03}
+    clean = {"td": 5.0, "thd50": 1.0, "thd50_range_a": [0.9, 1.3], "t_c_s": 0.03, "settled": True}
     assert robustness.degrades("td", {"td": 5.6}, clean)
     assert not robustness.degrades("td", {"td": 5.4}, clean)  # within 10 %
     assert not robustness.degrades("td", {"td": 2.0}, clean)  # better
     assert not robustness.degrades("thd50", {"thd50": 1.2}, clean)  # inside the scatter
     assert robustness.degrades("thd50", {"thd50": 1.4}, clean)
-    assert robustness.degrades("t_c_s", {"t_c_s": float("inf")}, clean)  # no recovery
+    lost = {"t_c_s": None, "settled": False}
+    assert robustness.degrades("t_c_s", lost, clean)  # no recovery within the run
+    assert not robustness.degrades("t_c_s", lost, dict(clean, **lost))  # nor had the clean one
 
 
 def test_thd_verdict_needs_a_steady_window(quick):
@@ -286,3 +288,21 @@ def test_thd_verdict_needs_a_steady_window(quick):
     im["speed_mean_dev_rpm"] = -3.0  # still drifting: the THD comparison means nothing
     _, verdict = report._thd_verdict(im, mp, -24.0)
     assert verdict.startswith("not comparable") and "3.0 rpm" in verdict
+
+
+def test_reproduce_on_a_dask_cluster_gives_the_same_report_numbers(quick, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    _, doc, _ = quick  # ran on local processes
+    out = tmp_path / "dask"
+    with distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        argv = ["reproduce", "--quick", "--out", str(out), "--no-progress",
+                "--scheduler", cluster.scheduler_address]  # fmt: skip
+        assert cli.main(argv) == 0
+    text = (out / "results.json").read_text()
+    assert "Infinity" not in text and "NaN" not in text  # strict JSON
+    other = json.loads(text)
+    assert other["executor"].startswith("Dask cluster at tcp://")
+    for key in ("runs", "pareto", "agreement", "robustness", "periods_simulated", "engine"):
+        assert other[key] == doc[key], key

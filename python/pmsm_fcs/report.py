@@ -119,9 +119,10 @@ paper's numbers), `scenarios` (their definitions), `executor` (what ran the swee
   `replayed`) and `runs` (the counts of each run);
 - `robustness`: `runs` (per `controller` and `fault`: `thd50`, `td`, `thd50_range_a`,
   `i_rms_error_a`, `speed_ripple_pp_rpm`, `speed_mean_dev_rpm`, `speed_max_dev_rpm`,
-  `torque_ripple_std_nm`, `f_sw_hz`, `e_max_rpm`, `e_max_abs_rpm`, `t_c_s` (`Infinity` when
-  not settled), `limited_fraction`) and `changes` (per `fault/controller` and metric:
-  `worse_by`, the relative worsening, and `degrades`), `degrade_fraction`.
+  `torque_ripple_std_nm`, `f_sw_hz`, `e_max_rpm`, `e_max_abs_rpm`, `t_c_s` (`null` when
+  not `settled`), `settled`, `limited_fraction`) and `changes` (per `fault/controller` and
+  metric: `worse_by`, the relative worsening, `null` where not comparable or where the run
+  does not recover and the clean one does, and `degrades`), `degrade_fraction`.
 Keys are only ever added, never renamed.
 """
 

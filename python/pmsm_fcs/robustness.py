@@ -150,7 +150,8 @@ def run_case(case: Case) -> dict[str, Any]:
         "f_sw_hz": steady["f_sw_hz"],
         "e_max_rpm": e_max,
         "e_max_abs_rpm": None if e_max is None else abs(e_max),
-        "t_c_s": step["t_c_s"] if step["speed_settled"] else math.inf,
+        "t_c_s": step["t_c_s"] if step["speed_settled"] else None,
+        "settled": bool(step["speed_settled"]),
         "limited_fraction": steady["limited_fraction"],
         "periods": len(r),
     }
@@ -170,9 +171,16 @@ def tasks(quick: bool, engine: str) -> list[sweep.Task]:
     ]
 
 
-def _worse(metric: str, new: Optional[float], clean: dict[str, Any]) -> Optional[float]:
-    """Relative worsening of ``new`` against the clean run (None: not comparable)."""
-    old = clean[metric]
+def value(run: dict[str, Any], metric: str) -> Optional[float]:
+    """``run[metric]``, with ``t_c`` infinite where the speed did not recover in the run."""
+    if metric == "t_c_s" and not run["settled"]:
+        return math.inf
+    return run[metric]
+
+
+def _worse(metric: str, run: dict[str, Any], clean: dict[str, Any]) -> Optional[float]:
+    """Relative worsening of ``run`` against the clean run (None: not comparable)."""
+    new, old = value(run, metric), value(clean, metric)
     if new is None or old is None:
         return None
     if math.isinf(new) or math.isinf(old):
@@ -184,7 +192,7 @@ def _worse(metric: str, new: Optional[float], clean: dict[str, Any]) -> Optional
 
 def degrades(metric: str, run: dict[str, Any], clean: dict[str, Any]) -> bool:
     """Whether ``metric`` of ``run`` is worse than the clean run's (module docstring)."""
-    w = _worse(metric, run[metric], clean)
+    w = _worse(metric, run, clean)
     if w is None or w <= DEGRADE_FRACTION:
         return False
     if metric == "thd50":  # also beyond the clean window-to-window scatter
@@ -203,7 +211,7 @@ def summarise(results: Sequence[dict[str, Any]], quick: bool = False) -> dict[st
             if run is None or clean is None:
                 continue
             changes[f"{f.key}/{c}"] = {
-                m: {"worse_by": _worse(m, run[m], clean), "degrades": degrades(m, run, clean)}
+                m: {"worse_by": _finite(_worse(m, run, clean)), "degrades": degrades(m, run, clean)}
                 for m, *_ in METRICS
             }
     return {
@@ -212,6 +220,10 @@ def summarise(results: Sequence[dict[str, Any]], quick: bool = False) -> dict[st
         "changes": changes,
         "degrade_fraction": DEGRADE_FRACTION,
     }
+
+
+def _finite(x: Optional[float]) -> Optional[float]:
+    return None if x is None or not math.isfinite(x) else x
 
 
 def _val(x: Any, nd: int) -> str:
@@ -241,14 +253,15 @@ def headline(summary: dict[str, Any], n: int = 3) -> list[str]:
         lab, unit, nd = label[m]
         parts.append(
             f"{lab} of {CONTROLLERS[c][0]} under {_FAULT[fault].label} "
-            f"({_val(by[('clean', c)][m], nd)} -> {_val(by[(fault, c)][m], nd)} {unit}, "
+            f"({_val(value(by[('clean', c)], m), nd)} -> {_val(value(by[(fault, c)], m), nd)} "
+            f"{unit}, "
             f"{100 * w:+.0f} %)"
         )
     unsettled = sorted(
         {
             f"{CONTROLLERS[r['controller']][0]} ({_FAULT[r['fault']].label})"
             for r in faulty
-            if math.isinf(r["t_c_s"]) and not math.isinf(by[("clean", r["controller"])]["t_c_s"])
+            if not r["settled"] and by[("clean", r["controller"])]["settled"]
         }
     )
     text = (
@@ -276,8 +289,8 @@ def findings(summary: dict[str, Any]) -> list[str]:
             if not hit:
                 continue
             vals = ", ".join(
-                f"{CONTROLLERS[c][0]} {_val(by[('clean', c)][m], nd)} -> "
-                f"{_val(by[(f.key, c)][m], nd)}"
+                f"{CONTROLLERS[c][0]} {_val(value(by[('clean', c)], m), nd)} -> "
+                f"{_val(value(by[(f.key, c)], m), nd)}"
                 for c in hit
             )
             parts.append(f"{label} ({vals} {unit})")
@@ -321,7 +334,7 @@ def markdown(summary: dict[str, Any], figure: Optional[str]) -> list[str]:
             ch = summary["changes"].get(f"{f.key}/{c}", {})
             cells = []
             for m, _, _, nd in METRICS:
-                text = _val(run[m], nd)
+                text = _val(value(run, m), nd)
                 cells.append(f"**{text}**" if ch.get(m, {}).get("degrades") else text)
             rows.append(
                 [
