@@ -7,7 +7,12 @@ from hypothesis import strategies as st
 import pmsm_fcs as pf
 
 #: (strategy, horizon) pairs the controllers accept (SPEC 5).
-CONFIGS = [("single", 1)] + [("full", n) for n in (1, 2, 3, 4)] + [("im", n) for n in (2, 3, 4)]
+CONFIGS = (
+    [("single", 1)]
+    + [("full", n) for n in (1, 2, 3, 4)]
+    + [("im", n) for n in (2, 3, 4)]
+    + [("bnb", n) for n in (1, 2, 3, 4, 5)]
+)
 
 PAPER = pf.MotorParams.paper()
 

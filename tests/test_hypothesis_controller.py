@@ -20,7 +20,7 @@ from pmsm_fcs import reference
 from strategies import CONFIGS, lambdas, measurements, motors, offsets, sample_times
 
 # The reference is slow at large trees (full-4: 4680 evaluations in Python).
-EXAMPLES = {("full", 4): 25, ("full", 3): 80, ("im", 4): 120}
+EXAMPLES = {("full", 4): 25, ("full", 3): 80, ("im", 4): 120, ("bnb", 4): 60, ("bnb", 5): 25}
 
 
 def _same(d, r) -> None:
@@ -98,6 +98,28 @@ def test_im_applies_best_or_second_best_of_level_one(horizon, motor, m, lam):
     best = keys[0][2]
     second = next(k[2] for k in keys if not pf.switching.same_voltage(k[2], best))
     assert d.state in (best, second)
+
+
+@pytest.mark.parametrize("horizon", [1, 2, 3, 4])
+def test_branch_and_bound_is_full_enumeration(horizon):
+    # Same state, cost (bit for bit), limit flag: the exact optimum and the SPEC tie rule,
+    # with the switching weight and the current limit in play (currents beyond i_max).
+    @settings(max_examples={4: 40, 3: 120}.get(horizon, 300), deadline=None)
+    @given(motor=motors(), m=measurements(), lam=lambdas, offset=offsets, ts=sample_times)
+    def check(motor, m, lam, offset, ts):
+        kw = dict(ts=ts, horizon=horizon, lambda_sw=lam, angle_offset=offset)
+        full = pf.Controller(motor, strategy="full", **kw).decide(*m)
+        bnb = pf.Controller(motor, strategy="bnb", **kw).decide(*m)
+        assert (bnb.state, bnb.cost, bnb.limited, bnb.fault) == (
+            full.state,
+            full.cost,
+            full.limited,
+            full.fault,
+        )
+        assert bnb.total_evaluations <= full.total_evaluations
+        assert bnb.evaluations[0] == 8
+
+    check()
 
 
 @settings(max_examples=150, deadline=None)

@@ -22,8 +22,8 @@ from .errors import ParameterError, StateIndexError
 from .switching import nearest_zero_vector, same_voltage, transitions, voltages_ab
 
 INF = math.inf
-HORIZONS = {"single": (1, 1), "full": (1, 4), "im": (2, 4)}
-DEFAULT_HORIZON = {"single": 1, "full": 2, "im": 2}
+HORIZONS = {"single": (1, 1), "full": (1, 4), "im": (2, 4), "bnb": (1, 6)}
+DEFAULT_HORIZON = {"single": 1, "full": 2, "im": 2, "bnb": 3}
 PAPER_B1 = 1200.0
 PAPER_B2 = 4000.0
 
@@ -206,7 +206,7 @@ class Controller:
         )
         if strategy not in HORIZONS:
             raise ParameterError(
-                f"strategy = {strategy!r} is not allowed: expected 'single', 'full' or 'im'"
+                f"strategy = {strategy!r} is not allowed: expected 'single', 'full', 'im' or 'bnb'"
             )
         if im_cost not in ("terminal", "accumulated"):
             raise ParameterError(
@@ -326,6 +326,8 @@ class Controller:
             return self._finish(level1, best, level1[best][1], counts)
         if self.strategy == "full":
             return self._decide_full(i1, applied, counts)
+        if self.strategy == "bnb":
+            return self._decide_bnb(i1, applied, counts)
         return self._decide_im(i1, applied, counts)
 
     def candidates(
@@ -374,6 +376,36 @@ class Controller:
         keys = [(values[j], n, j) for j, (_, _, n) in enumerate(level1)]
         best = _best_index(keys)
         return self._finish(level1, best, values[best], counts)
+
+    def _decide_bnb(self, i1, applied: int, counts: list[int]) -> Decision:
+        """Branch and bound: full enumeration's decision. A partial sequence is dropped as
+        soon as its key (sum so far, transitions of its level-1 state, that state) no
+        longer precedes the best complete one's; children are visited cheapest first."""
+        level1 = self._expand(i1, applied, 1, counts)
+        best = [(INF, 1 << 32, 1 << 32)]
+
+        def descend(i, state: int, acc: float, level: int, root: tuple[int, int]) -> None:
+            children = self._expand(i, state, level, counts)
+            for k in sorted(range(8), key=lambda k: (children[k][1], k)):
+                total = acc + children[k][1]
+                key = (total, root[0], root[1])
+                if total == INF or not _precedes(key, best[0]):
+                    break
+                if level == self.horizon:
+                    best[0] = key
+                else:
+                    descend(children[k][0], k, total, level + 1, root)
+
+        keys = sorted((g, n, j) for j, (_, g, n) in enumerate(level1))
+        for key in keys:
+            if key[0] == INF or not _precedes(key, best[0]):
+                break
+            if self.horizon == 1:
+                best[0] = key
+            else:
+                descend(level1[key[2]][0], key[2], key[0], 2, (key[1], key[2]))
+        state = best[0][2] if best[0][2] < 8 else 0
+        return self._finish(level1, state, best[0][0], counts)
 
     def _decide_im(self, i1, applied: int, counts: list[int]) -> Decision:
         """Eq. 14-21: keep best and second best per node; decide on the last level."""

@@ -4,7 +4,7 @@ use crate::cost::{free_limit, CostTerms};
 use crate::math::sin_cos;
 use crate::model::PredictionModel;
 use crate::params::{ControllerConfig, Error, MotorParams, Strategy, MAX_HORIZON};
-use crate::search::{decide_full, decide_im, decide_single, Decision, Tree};
+use crate::search::{decide_bnb, decide_full, decide_im, decide_single, Decision, Tree};
 use crate::switching::{nearest_zero_vector, N_STATES, TRANSITIONS};
 use nalgebra::Vector2;
 
@@ -98,7 +98,10 @@ impl Controller {
             (Strategy::Single, _) | (_, 1) => self.search::<1>(m, applied),
             (_, 2) => self.search::<2>(m, applied),
             (_, 3) => self.search::<3>(m, applied),
-            _ => self.search::<4>(m, applied),
+            (_, 4) => self.search::<4>(m, applied),
+            // Only branch and bound goes past 4 (ControllerConfig::validate).
+            (_, 5) => self.search::<5>(m, applied),
+            _ => self.search::<6>(m, applied),
         })
     }
 
@@ -134,6 +137,7 @@ impl Controller {
             Strategy::Single => decide_single(&tree, i1, applied),
             Strategy::Full => decide_full(&tree, i1, applied),
             Strategy::Im => decide_im(&tree, i1, applied, self.config.im_cost),
+            Strategy::Bnb => decide_bnb(&tree, i1, applied),
         }
     }
 }

@@ -79,6 +79,8 @@ pub enum Strategy {
     Full,
     /// The paper's improved multi-step search (eq. 14-21).
     Im,
+    /// Branch and bound: exactly the decision of `Full`, for horizons up to 6.
+    Bnb,
 }
 
 impl Strategy {
@@ -88,6 +90,7 @@ impl Strategy {
             Strategy::Single => "single",
             Strategy::Full => "full",
             Strategy::Im => "im",
+            Strategy::Bnb => "bnb",
         }
     }
 
@@ -97,6 +100,7 @@ impl Strategy {
             "single" => Some(Strategy::Single),
             "full" => Some(Strategy::Full),
             "im" => Some(Strategy::Im),
+            "bnb" => Some(Strategy::Bnb),
             _ => None,
         }
     }
@@ -107,6 +111,7 @@ impl Strategy {
             Strategy::Single => (1, 1),
             Strategy::Full => (1, 4),
             Strategy::Im => (2, 4),
+            Strategy::Bnb => (1, 6),
         }
     }
 
@@ -115,6 +120,7 @@ impl Strategy {
         match self {
             Strategy::Single => 1,
             Strategy::Full | Strategy::Im => 2,
+            Strategy::Bnb => 3,
         }
     }
 }

@@ -90,11 +90,12 @@ impl Decision {
 ///     The controller's model of the motor (may differ from the simulated plant's).
 /// ts : float
 ///     Control period [s] (default 30 us).
-/// strategy : {"single", "full", "im"}
-///     Search strategy (SPEC 5). Default "im".
+/// strategy : {"single", "full", "im", "bnb"}
+///     Search strategy (SPEC 5; "bnb": branch and bound, exactly the decision of "full"
+///     with fewer evaluations). Default "im".
 /// horizon : int, optional
-///     Prediction horizon: single 1; full 1 to 4; im 2 to 4. Default 1 for single, 2
-///     otherwise.
+///     Prediction horizon: single 1; full 1 to 4; im 2 to 4; bnb 1 to 6. Default 1 for
+///     single, 3 for bnb, 2 otherwise.
 /// lambda_sw : float
 ///     Weight of the switching effort per leg transition (default 0, the paper's cost).
 /// im_cost : {"terminal", "accumulated"}
@@ -146,7 +147,7 @@ impl Controller {
             parameter(
                 "strategy",
                 format!("{strategy:?}"),
-                "'single', 'full' or 'im'",
+                "'single', 'full', 'im' or 'bnb'",
             )
         })?;
         let im_cost = ImCost::from_name(im_cost).ok_or_else(|| {

@@ -3,10 +3,12 @@
 //! Every strategy is built on one primitive, [`Tree::expand`]: predict the eight
 //! children of a node and cost them, counting each evaluation as it is made.
 
+mod bnb;
 mod full;
 mod im;
 mod single;
 
+pub use bnb::decide_bnb;
 pub use full::decide_full;
 pub use im::decide_im;
 pub use single::decide_single;
