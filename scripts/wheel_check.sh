@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Builds the release wheel (abi3: one wheel for CPython >= 3.9), installs it into a fresh
+# virtual environment with nothing but its declared dependencies, and runs the three
+# commands a user meets first, from outside the source tree.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$PWD
+PY=${PYTHON:-python3}
+if [ -x .venv/bin/maturin ]; then MATURIN=.venv/bin/maturin; else
+  "$PY" -m venv .venv && .venv/bin/pip install -q maturin && MATURIN=.venv/bin/maturin; fi
+rm -rf dist
+"$MATURIN" build --release --out dist -q
+ls -l dist
+WORK=$(mktemp -d)
+"$PY" -m venv "$WORK/venv"
+"$WORK/venv/bin/python" -m pip install -q --upgrade pip
+"$WORK/venv/bin/python" -m pip install -q "$ROOT"/dist/*.whl
+cd "$WORK"
+export MPLBACKEND=Agg
+"$WORK/venv/bin/python" -c "import pmsm_fcs, sys; assert 'site-packages' in pmsm_fcs.__file__, pmsm_fcs.__file__; print('installed:', pmsm_fcs.__file__)"
+echo "== pmsm-fcs --help";             "$WORK/venv/bin/pmsm-fcs" --help
+echo "== pmsm-fcs bench --quick";      "$WORK/venv/bin/pmsm-fcs" bench --quick
+echo "== pmsm-fcs reproduce --quick";  "$WORK/venv/bin/pmsm-fcs" reproduce --quick --out "$WORK/reproduce" --no-progress
+test -s "$WORK/reproduce/report.md" && test -s "$WORK/reproduce/results.json"
+echo "wheel check: OK"
