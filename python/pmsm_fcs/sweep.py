@@ -28,7 +28,7 @@ from __future__ import annotations
 import os
 from abc import ABC, abstractmethod
 from collections.abc import Iterable, Iterator, Sequence
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
@@ -95,14 +95,30 @@ def _failed(task: Task, exc: BaseException) -> RuntimeError:
     return RuntimeError(f"sweep task {task.label or task.fn.__name__!r} failed: {exc!r}")
 
 
+def _one_blas_thread() -> Any:
+    """Limit this process's numeric libraries to one thread, if ``threadpoolctl`` is there.
+
+    The environment variables of :data:`_WORKER_ENV` act only before numpy loads, too late
+    in this process; threadpoolctl changes the running libraries. Without it, nothing is
+    changed (measured: a serial ``reproduce --quick`` took 19 s instead of 9.5 s on a busy
+    2-core machine, OpenBLAS's idle threads competing for the cores).
+    """
+    try:
+        from threadpoolctl import threadpool_limits  # type: ignore[import-not-found,import-untyped,unused-ignore]
+    except ImportError:
+        return nullcontext()
+    return threadpool_limits(limits=1)
+
+
 class SerialExecutor(Executor):
     """Everything in this process, in task order (no pickling)."""
 
     description = "serial (1 process)"
 
     def imap(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Any]]:
-        for i, task in enumerate(tasks):
-            yield i, call(task)
+        with _one_blas_thread():
+            for i, task in enumerate(tasks):
+                yield i, call(task)
 
 
 #: Thread counts of the numeric libraries in worker processes: the processes are the
