@@ -188,8 +188,9 @@ def pareto_figure(
             ax.plot(fr[:, 0] / 1e3, fr[:, 1], "-", color=colour, lw=1.4, label=label)
         ax.set_xscale("log")
         ax.set_yscale("log")
-        for axis in (ax.xaxis, ax.yaxis):
-            axis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+        for axis in (ax.xaxis, ax.yaxis):  # plain numbers at 1, 2, 5 per decade
+            axis.set_major_locator(matplotlib.ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+            axis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
             axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
         ax.set_xlabel("average device switching frequency [kHz]")
         ax.set_ylabel(ylabel)
