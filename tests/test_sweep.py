@@ -132,6 +132,12 @@ def test_missing_dask_is_a_clear_error(monkeypatch):
         sweep.make_executor(scheduler="tcp://127.0.0.1:8786")
 
 
+def test_unreachable_scheduler_is_a_clear_error():
+    pytest.importorskip("distributed")
+    with pytest.raises(ConnectionError, match=r"'tcp://127.0.0.1:9'.*1 s"):
+        sweep.DaskExecutor("tcp://127.0.0.1:9", timeout=1.0)  # the discard port: nobody
+
+
 def test_reproduce_refuses_bad_executor_options(tmp_path, capsys):
     out = str(tmp_path / "r")
     assert cli.main(["reproduce", "--quick", "--out", out, "--workers", "0"]) == 2

@@ -380,7 +380,7 @@ def _main(args: Any) -> int:
         out = reproduce(
             args.out, args.quick, not args.no_progress, args.workers, args.scheduler, args.engine
         )
-    except (ParameterError, ModuleNotFoundError) as exc:
+    except (ParameterError, ModuleNotFoundError, ConnectionError) as exc:
         print(f"pmsm-fcs reproduce: error: {exc}", file=sys.stderr)
         return 2
     print(f"wrote {out / 'report.md'}, {out / 'results.json'} and the figures")

@@ -206,6 +206,15 @@ class DaskExecutor(Executor):
         prints, or ``LocalCluster().scheduler_address``).
     timeout : float
         Seconds to wait for the connection.
+
+    Raises
+    ------
+    ParameterError
+        For an address without a protocol (``tcp://``).
+    ConnectionError
+        When no scheduler answers at the address within ``timeout``.
+    ModuleNotFoundError
+        When ``distributed`` is not installed.
     """
 
     def __init__(self, scheduler: str, timeout: float = 30.0) -> None:
@@ -216,7 +225,13 @@ class DaskExecutor(Executor):
             )
         distributed = _distributed()
         self.scheduler = scheduler
-        self._client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
+        try:
+            self._client = distributed.Client(scheduler, timeout=timeout, set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise ConnectionError(
+                f"scheduler = {scheduler!r}: no Dask scheduler answered within {timeout:g} s "
+                f"({exc})"
+            ) from exc
         self.description = f"Dask cluster at {scheduler}"
 
     def imap(self, tasks: Sequence[Task]) -> Iterator[tuple[int, Any]]:
