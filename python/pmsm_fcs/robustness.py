@@ -345,6 +345,15 @@ def markdown(summary: dict[str, Any], figure: Optional[str]) -> list[str]:
                 ]
             )
         md += [f"{label}:\n", tx.table(header, rows)]
+    for c, (label, *_rest) in CONTROLLERS.items():
+        clean = by.get(("clean", c))
+        dev = None if clean is None else clean["speed_mean_dev_rpm"]
+        if dev is not None and abs(dev) > scenarios.SPEED_BAND_RPM:
+            md.append(
+                f"{label}'s window is not steady even when clean (mean speed {dev:+.1f} rpm off "
+                "the reference, still recovering from the step): read its rows against its own "
+                "clean row only; its THD50 does not compare with the other controllers'.\n"
+            )
     md += ["What degrades:\n", "\n".join(f"- {s}" for s in findings(summary)) + "\n"]
     if figure:
         md.append(f"![mismatch and sensor faults]({figure})\n")
