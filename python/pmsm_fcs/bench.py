@@ -93,10 +93,11 @@ def parse_spec(text: str) -> Spec:
     """``"single"``, ``"full-3"``, ``"im-2"`` (or ``"full"``, ``"im"``: horizon 2)."""
     name, _, horizon = text.strip().lower().partition("-")
     if name not in reference.HORIZONS:
-        raise ParameterError(
-            f"strategy {text!r} is not allowed: expected single, full-N (N = 1 to 4) or "
-            "im-N (N = 2 to 4)"
+        allowed = ", ".join(
+            k if lo == hi else f"{k}-N (N = {lo} to {hi})"
+            for k, (lo, hi) in reference.HORIZONS.items()
         )
+        raise ParameterError(f"strategy {text!r} is not allowed: expected one of {allowed}")
     lo, hi = reference.HORIZONS[name]
     if not horizon:
         return Spec(name, reference.DEFAULT_HORIZON[name])
@@ -401,7 +402,7 @@ def format_table(doc: dict[str, Any]) -> str:
     """The readable report of a :func:`run_bench` document."""
     h, s, st = doc["header"], doc["settings"], doc["states"]
     feats = ",".join(h["target_features"]) or "none"
-    commit = h["commit"] or "unknown commit"
+    commit = h["commit"] or "not a git checkout"
     rows = doc["strategies"]
     clock = rows[0]["core"]["clock_overhead_ns"] if rows else float("nan")
     py_clock = doc["null_call"]["clock_overhead_ns"]
@@ -479,6 +480,7 @@ def register(subparsers: Any) -> None:
 
 
 def main(args: Any) -> int:
+    """Run ``pmsm-fcs bench`` with parsed ``args``; 0 on success, 2 on a bad argument."""
     try:
         specs = [parse_spec(t) for text in args.strategies for t in text.split(",") if t]
         if not specs:
