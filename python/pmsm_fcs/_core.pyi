@@ -16,6 +16,9 @@ __all__ = [
     "MotorParams",
     "SpeedPi",
     "__version__",
+    "_build_info",
+    "_null_decide",
+    "_time_decisions",
     "simulate_closed_loop",
     "simulate_closed_loop_batch",
 ]
@@ -222,3 +225,27 @@ def simulate_closed_loop_batch(
     current_offset: Optional[_F64] = None,
     threads: Optional[int] = None,
 ) -> dict[str, np.ndarray]: ...
+
+# Benchmark helpers (pmsm_fcs.bench): private, but exported by the module.
+def _time_decisions(
+    ctrl: Controller,
+    i_d: npt.NDArray[np.float64],
+    i_q: npt.NDArray[np.float64],
+    theta_e: npt.NDArray[np.float64],
+    w_e: npt.NDArray[np.float64],
+    i_d_ref: npt.NDArray[np.float64],
+    i_q_ref: npt.NDArray[np.float64],
+    applied: npt.NDArray[np.integer[Any]],
+    decisions: int,
+    warmup: int,
+) -> dict[str, Any]: ...
+def _null_decide(
+    i_d: float,
+    i_q: float,
+    theta_e: float,
+    w_e: float,
+    i_d_ref: float,
+    i_q_ref: float,
+    applied: int,
+) -> None: ...
+def _build_info() -> dict[str, Any]: ...
