@@ -55,21 +55,12 @@ pub fn py_mod(x: f64, m: f64) -> f64 {
 }
 
 /// Alpha-beta voltage of the eight states (SPEC 2) for `vdc`, formed like
-/// `pmsm_fcs.switching.voltages_ab(1.0)` times `vdc`.
+/// `pmsm_fcs.switching.voltages_ab(1.0)` times `vdc` (as plant.py does: the plant's
+/// rounding, not the controller's).
 fn voltages_ab(vdc: f64) -> [[f64; 2]; 8] {
-    const LEGS: [[u8; 3]; 8] = [
-        [0, 0, 0],
-        [1, 0, 0],
-        [1, 1, 0],
-        [0, 1, 0],
-        [0, 1, 1],
-        [0, 0, 1],
-        [1, 0, 1],
-        [1, 1, 1],
-    ];
     let scale_a = 2.0 / 3.0;
     let scale_b = 1.0 / 3f64.sqrt();
-    LEGS.map(|[sa, sb, sc]| {
+    pmsm_fcs_core::switching::STATES.map(|[sa, sb, sc]| {
         let u_a = scale_a * (sa as f64 - (sb + sc) as f64 * 0.5);
         let u_b = scale_b * (sb as f64 - sc as f64);
         [u_a * vdc, u_b * vdc]
