@@ -72,9 +72,6 @@ FITS_MARGIN = 2.0
 TIGHT_MARGIN = 1.0
 #: Clock pairs sampled in Python to measure ``perf_counter_ns``'s overhead.
 PY_CLOCK_SAMPLES = 20_000
-#: The compiled module's private timing helpers (``rust/python/src/timing.rs``), which the
-#: public stub ``_core.pyi`` does not describe.
-_timing: Any = _core
 
 
 @dataclass(frozen=True)
@@ -169,7 +166,7 @@ def stats(ns: np.ndarray, offset: float = 0.0) -> dict[str, float]:
 def time_core(ctrl: Any, states: dict[str, np.ndarray], decisions: int) -> dict[str, Any]:
     """In-core latency of ``ctrl`` (a compiled controller), timed inside Rust."""
     warmup = max(1_000, decisions // 10)
-    raw = _timing._time_decisions(ctrl, *(states[k] for k in STATE_FIELDS), decisions, warmup)
+    raw = _core._time_decisions(ctrl, *(states[k] for k in STATE_FIELDS), decisions, warmup)
     clock = np.asarray(raw["clock_ns"], dtype=np.float64)
     overhead = float(np.median(clock))
     n = int(raw["decisions"])
@@ -318,7 +315,7 @@ def git_commit() -> Optional[str]:
 
 def header() -> dict[str, Any]:
     """Where and with what the numbers were measured."""
-    build = dict(_timing._build_info())
+    build = dict(_core._build_info())
     usable: Optional[int]
     try:
         usable = len(os.sched_getaffinity(0))
@@ -364,7 +361,7 @@ def run_bench(
     args = list(zip(*(states[k].tolist() for k in STATE_FIELDS)))
     py_overhead = python_clock_overhead()
     say("timing the bare call into the module")
-    null = time_calls(_timing._null_decide, args, python_calls, py_overhead)
+    null = time_calls(_core._null_decide, args, python_calls, py_overhead)
     results = []
     for spec in specs:
         say(f"timing {spec.name}")

@@ -13,7 +13,7 @@ use crate::errors::parameter;
 use numpy::PyArray1;
 use pmsm_fcs_core::{Measurement, MAX_HORIZON};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyListMethods};
+use pyo3::types::PyDict;
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -248,17 +248,11 @@ pub fn build_info(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(out)
 }
 
-/// Adds the functions above to the module, outside its `__all__`: they are private to
-/// `pmsm_fcs.bench`, not part of the public (stubbed) interface.
+/// Adds the functions above to the module (private to `pmsm_fcs.bench`; stubbed in
+/// `_core.pyi`).
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(time_decisions, m)?)?;
     m.add_function(wrap_pyfunction!(null_decide, m)?)?;
     m.add_function(wrap_pyfunction!(build_info, m)?)?;
-    let all = m.index()?;
-    for name in ["_time_decisions", "_null_decide", "_build_info"] {
-        if all.contains(name)? {
-            all.call_method1("remove", (name,))?;
-        }
-    }
     Ok(())
 }
