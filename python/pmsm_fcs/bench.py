@@ -166,7 +166,10 @@ def stats(ns: np.ndarray, offset: float = 0.0) -> dict[str, float]:
 def time_core(ctrl: Any, states: dict[str, np.ndarray], decisions: int) -> dict[str, Any]:
     """In-core latency of ``ctrl`` (a compiled controller), timed inside Rust."""
     warmup = max(1_000, decisions // 10)
-    raw = _core._time_decisions(ctrl, *(states[k] for k in STATE_FIELDS), decisions, warmup)
+    i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref, applied = (states[k] for k in STATE_FIELDS)
+    raw = _core._time_decisions(
+        ctrl, i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref, applied, decisions, warmup
+    )
     clock = np.asarray(raw["clock_ns"], dtype=np.float64)
     overhead = float(np.median(clock))
     n = int(raw["decisions"])
