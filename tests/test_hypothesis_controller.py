@@ -1,7 +1,8 @@
 """The Rust controllers against the plain-Python reference, on random inputs.
 
 The reference performs the same floating-point operations in the same order, and
-``math.sin``/``math.cos`` are the libm that the Rust ``std`` build calls, so the applied
+the sine and cosine are the same written-out fdlibm algorithm on both sides
+(``rust/core/src/math.rs``, ``reference.sin_cos``), so the applied
 state, the per-level counts, the flags *and the cost* must agree bit for bit: no tolerance.
 """
 

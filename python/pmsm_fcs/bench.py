@@ -56,7 +56,10 @@ from . import _core, reference
 from .errors import ParameterError
 
 #: The strategies measured by default, as ``name-horizon`` specs.
-DEFAULT_STRATEGIES = ("single", "full-2", "full-3", "full-4", "im-2", "im-3")
+DEFAULT_STRATEGIES = (
+    "single", "full-2", "full-3", "full-4", "im-2", "im-3",
+    "bnb-2", "bnb-3", "bnb-4", "bnb-5", "bnb-6",
+)  # fmt: skip
 #: Decisions timed in-core (the issue's minimum) and in quick mode.
 DECISIONS = 1_000_000
 QUICK_DECISIONS = 20_000
@@ -398,6 +401,15 @@ def _n(x: float) -> str:
     return f"{x:,.0f}"
 
 
+def _counts(ev: dict[str, Any]) -> str:
+    """Evaluations per level when they are fixed (``8+64+512``); else the mean and the
+    worst case of the total (branch and bound prunes more or less on each state)."""
+    lo, hi = ev["per_level_min"], ev["per_level_max"]
+    if lo == hi:
+        return "+".join(str(v) for v in hi)
+    return f"mean {ev['total_mean']:,.1f}, max {sum(hi):,}"
+
+
 def format_table(doc: dict[str, Any]) -> str:
     """The readable report of a :func:`run_bench` document."""
     h, s, st = doc["header"], doc["settings"], doc["states"]
@@ -415,15 +427,14 @@ def format_table(doc: dict[str, Any]) -> str:
         f"{py_clock:.0f} ns per pair of reads; budget {s['budget_us']:g} us",
         "",
         f"in-core, timed inside Rust [ns] ({s['decisions']:,} decisions each)",
-        f"{'strategy':<9}{'evaluations':>18}{'batch':>9}{'mean':>9}{'p50':>9}{'p99':>9}"
+        f"{'strategy':<9}{'evaluations':>24}{'batch':>9}{'mean':>9}{'p50':>9}{'p99':>9}"
         f"{'p99.9':>9}{'max':>11}",
     ]
     for r in rows:
         c = r["core"]
-        ev = c["evaluations"]["per_level_mean"]
-        levels = "+".join(f"{v:g}" for v in ev)
         lines.append(
-            f"{r['name']:<9}{levels:>18}{_n(c['batch_mean_ns']):>9}{_n(c['mean_ns']):>9}"
+            f"{r['name']:<9}{_counts(c['evaluations']):>24}{_n(c['batch_mean_ns']):>9}"
+            f"{_n(c['mean_ns']):>9}"
             f"{_n(c['p50_ns']):>9}{_n(c['p99_ns']):>9}{_n(c['p99_9_ns']):>9}"
             f"{_n(c['max_ns']):>11}"
         )
@@ -467,7 +478,8 @@ def register(subparsers: Any) -> None:
         "closed-loop run; compare the in-core p99.9 with the budget.",
     )
     p.add_argument("--strategies", nargs="+", default=list(DEFAULT_STRATEGIES),
-                   metavar="SPEC", help="single, full-N, im-N (default: %(default)s)")  # fmt: skip
+                   metavar="SPEC",
+                   help="single, full-N, im-N, bnb-N (default: %(default)s)")  # fmt: skip
     p.add_argument("--budget-us", type=float, default=30.0,
                    help="control period to compare with [us] (default 30)")  # fmt: skip
     p.add_argument("--decisions", type=int, default=None,

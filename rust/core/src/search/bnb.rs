@@ -48,6 +48,16 @@ fn descend<const H: usize>(
     best: &mut Key,
     counts: &mut Counts,
 ) {
+    if level == H {
+        // The children are leaves: only the cheapest can improve the incumbent (sums are
+        // monotone in the stage cost), so take the minimum without ordering them.
+        let sum = acc + tree.min_child_cost(i, state, level, counts);
+        let key = (sum, root.0, root.1);
+        if sum != f64::INFINITY && precedes(key, *best) {
+            *best = key;
+        }
+        return;
+    }
     let children = tree.expand(i, state, level, counts);
     // Within one node the root is common, so the sums alone order the children.
     let order = sorted_by(|k| (children.g[k], 0, k));
@@ -58,12 +68,8 @@ fn descend<const H: usize>(
         if sum == f64::INFINITY || !precedes(key, *best) {
             break;
         }
-        if level == H {
-            *best = key;
-        } else {
-            let next = Vector2::new(children.i_d[k], children.i_q[k]);
-            descend(tree, next, k, sum, level + 1, root, best, counts);
-        }
+        let next = Vector2::new(children.i_d[k], children.i_q[k]);
+        descend(tree, next, k, sum, level + 1, root, best, counts);
     }
 }
 
