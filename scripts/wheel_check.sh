@@ -19,7 +19,8 @@ cd "$WORK"
 export MPLBACKEND=Agg
 "$WORK/venv/bin/python" -c "import pmsm_fcs, sys; assert 'site-packages' in pmsm_fcs.__file__, pmsm_fcs.__file__; print('installed:', pmsm_fcs.__file__)"
 echo "== pmsm-fcs --help";             "$WORK/venv/bin/pmsm-fcs" --help
-echo "== pmsm-fcs bench --quick";      "$WORK/venv/bin/pmsm-fcs" bench --quick
+echo "== pmsm-fcs bench --quick";      "$WORK/venv/bin/pmsm-fcs" bench --quick --json "$WORK/bench.json"
+"$WORK/venv/bin/python" -c "import json, sys; d = json.load(open(sys.argv[1])); assert d['strategies'], d; print('bench.json:', len(d['strategies']), 'strategies')" "$WORK/bench.json"
 echo "== pmsm-fcs reproduce --quick";  "$WORK/venv/bin/pmsm-fcs" reproduce --quick --out "$WORK/reproduce" --no-progress
 test -s "$WORK/reproduce/report.md" && test -s "$WORK/reproduce/results.json"
 echo "wheel check: OK"
