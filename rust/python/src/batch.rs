@@ -93,19 +93,18 @@ pub fn common_length(lengths: &[(&str, usize)]) -> PyResult<usize> {
     Ok(n)
 }
 
-pub fn decide_batch<'py>(
-    py: Python<'py>,
-    ctrl: &core_::Controller,
-    floats: [&Bound<'py, PyAny>; 6],
-    applied: &Bound<'py, PyAny>,
-    details: bool,
-) -> PyResult<Bound<'py, PyAny>> {
+/// The measurements of a batch: six float arrays (named as in [`NAMES`]) and the applied
+/// states, each validated (dtype, 1-D, C-contiguous, one non-zero length, states in 0..=7).
+pub fn measurements(
+    floats: [&Bound<'_, PyAny>; 6],
+    applied: &Bound<'_, PyAny>,
+) -> PyResult<Vec<Measurement>> {
     let arrays = floats
         .iter()
         .zip(NAMES)
         .map(|(a, n)| f64_array(a, n))
         .collect::<PyResult<Vec<_>>>()?;
-    let slices = arrays
+    let cols = arrays
         .iter()
         .map(|a| a.as_slice())
         .collect::<Result<Vec<_>, _>>()?;
@@ -113,26 +112,35 @@ pub fn decide_batch<'py>(
     let mut lengths: Vec<(&str, usize)> = NAMES
         .iter()
         .copied()
-        .zip(slices.iter().map(|s| s.len()))
+        .zip(cols.iter().map(|c| c.len()))
         .collect();
     lengths.push(("applied", states.len()));
     let n = common_length(&lengths)?;
+    Ok((0..n)
+        .map(|k| Measurement {
+            i_d: cols[0][k],
+            i_q: cols[1][k],
+            theta_e: cols[2][k],
+            w_e: cols[3][k],
+            i_d_ref: cols[4][k],
+            i_q_ref: cols[5][k],
+            applied: states[k],
+        })
+        .collect())
+}
+
+pub fn decide_batch<'py>(
+    py: Python<'py>,
+    ctrl: &core_::Controller,
+    floats: [&Bound<'py, PyAny>; 6],
+    applied: &Bound<'py, PyAny>,
+    details: bool,
+) -> PyResult<Bound<'py, PyAny>> {
+    let batch = measurements(floats, applied)?;
+    let n = batch.len();
     let ctrl = *ctrl;
-    let decisions: Result<Vec<core_::Decision>, core_::Error> = py.detach(|| {
-        (0..n)
-            .map(|k| {
-                ctrl.decide(&Measurement {
-                    i_d: slices[0][k],
-                    i_q: slices[1][k],
-                    theta_e: slices[2][k],
-                    w_e: slices[3][k],
-                    i_d_ref: slices[4][k],
-                    i_q_ref: slices[5][k],
-                    applied: states[k],
-                })
-            })
-            .collect()
-    });
+    let decisions: Result<Vec<core_::Decision>, core_::Error> =
+        py.detach(|| batch.iter().map(|m| ctrl.decide(m)).collect());
     let decisions = decisions.map_err(to_py)?;
     let state: Vec<u8> = decisions.iter().map(|d| d.state).collect();
     let state = PyArray1::from_vec(py, state);

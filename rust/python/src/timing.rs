@@ -7,7 +7,7 @@
 //! nothing (the cost of crossing from Python into Rust), and `_build_info` says how the
 //! module was compiled.
 
-use crate::batch::{common_length, f64_array, state_array};
+use crate::batch::measurements;
 use crate::controller::Controller;
 use crate::errors::parameter;
 use numpy::PyArray1;
@@ -156,35 +156,7 @@ pub fn time_decisions<'py>(
     if warmup < 0 {
         return Err(parameter("warmup", warmup, "an integer >= 0"));
     }
-    let names = ["i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref"];
-    let arrays = [i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref]
-        .iter()
-        .zip(names)
-        .map(|(a, name)| f64_array(a, name))
-        .collect::<PyResult<Vec<_>>>()?;
-    let cols = arrays
-        .iter()
-        .map(|a| a.as_slice())
-        .collect::<Result<Vec<_>, _>>()?;
-    let states = state_array(applied, "applied")?;
-    let mut lengths: Vec<(&str, usize)> = names
-        .iter()
-        .copied()
-        .zip(cols.iter().map(|c| c.len()))
-        .collect();
-    lengths.push(("applied", states.len()));
-    let len = common_length(&lengths)?;
-    let measurements: Vec<Measurement> = (0..len)
-        .map(|k| Measurement {
-            i_d: cols[0][k],
-            i_q: cols[1][k],
-            theta_e: cols[2][k],
-            w_e: cols[3][k],
-            i_d_ref: cols[4][k],
-            i_q_ref: cols[5][k],
-            applied: states[k],
-        })
-        .collect();
+    let measurements = measurements([i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref], applied)?;
     let core = *ctrl.core();
     let (n, w) = (decisions as usize, warmup as usize);
     let t = py.detach(|| run(&core, &measurements, n, w));
