@@ -128,8 +128,12 @@ impl CostTerms {
     /// reduction. `switching[n][j]` is node n's switching term towards state j. With
     /// `N <= 4` the working set fits in the sixteen SSE2 registers. `inside`: every node
     /// passed [`CostTerms::all_inside`] (so the children need no limit test).
+    ///
+    /// `TREE`: reduce the eight children as a tree (a dependency chain of three minima,
+    /// for throughput when many nodes are in flight) rather than in order (fewer live
+    /// registers); the same numbers either way, since costs are never NaN and never -0.
     #[inline(always)]
-    pub fn min_child_costs<const N: usize>(
+    pub fn min_child_costs<const N: usize, const TREE: bool>(
         &self,
         free_d: &[f64; N],
         free_q: &[f64; N],
@@ -138,18 +142,19 @@ impl CostTerms {
         inside: bool,
     ) -> [f64; N] {
         let zero = [[0.0; N_STATES]; N];
+        let (d, q) = (free_d, free_q);
         match (inside, switching) {
-            (true, None) => self.min_lanes::<N, false, false>(free_d, free_q, step, &zero),
-            (false, None) => self.min_lanes::<N, true, false>(free_d, free_q, step, &zero),
-            (true, Some(sw)) => self.min_lanes::<N, false, true>(free_d, free_q, step, sw),
-            (false, Some(sw)) => self.min_lanes::<N, true, true>(free_d, free_q, step, sw),
+            (true, None) => self.min_lanes::<N, false, false, TREE>(d, q, step, &zero),
+            (false, None) => self.min_lanes::<N, true, false, TREE>(d, q, step, &zero),
+            (true, Some(sw)) => self.min_lanes::<N, false, true, TREE>(d, q, step, sw),
+            (false, Some(sw)) => self.min_lanes::<N, true, true, TREE>(d, q, step, sw),
         }
     }
 
     /// The loop of [`CostTerms::min_child_costs`], compiled once per case: with or without
-    /// the limit test (`CHECK`) and the switching term (`SW`).
+    /// the limit test (`CHECK`), the switching term (`SW`) and the tree reduction (`TREE`).
     #[inline(always)]
-    fn min_lanes<const N: usize, const CHECK: bool, const SW: bool>(
+    fn min_lanes<const N: usize, const CHECK: bool, const SW: bool, const TREE: bool>(
         &self,
         free_d: &[f64; N],
         free_q: &[f64; N],
@@ -157,24 +162,39 @@ impl CostTerms {
         switching: &[[f64; N_STATES]; N],
     ) -> [f64; N] {
         let (r_d, r_q, i_max) = (self.reference.x, self.reference.y, self.i_max);
-        let mut best = [f64::INFINITY; N];
-        for (j, (&u_d, &u_q)) in step.d.iter().zip(&step.q).enumerate() {
-            for n in 0..N {
+        // The stage costs of child j of every node, lane by lane.
+        let g = |j: usize| -> [f64; N] {
+            let (u_d, u_q) = (step.d[j], step.q[j]);
+            core::array::from_fn(|n| {
                 let (i_d, i_q) = (free_d[n] + u_d, free_q[n] + u_q);
                 let e = abs(r_d - i_d) + abs(r_q - i_q);
-                let mut g = if !CHECK || (abs(i_d) <= i_max) & (abs(i_q) <= i_max) {
+                let g = if !CHECK || (abs(i_d) <= i_max) & (abs(i_q) <= i_max) {
                     e
                 } else {
                     f64::INFINITY
                 };
                 if SW {
-                    g += switching[n][j];
+                    g + switching[n][j]
+                } else {
+                    g
                 }
-                best[n] = if g < best[n] { g } else { best[n] };
-            }
+            })
+        };
+        if !TREE {
+            return (1..N_STATES).fold(g(0), |best, j| lane_min(best, g(j)));
         }
-        best
+        let a0 = lane_min(g(0), g(4));
+        let a1 = lane_min(g(1), g(5));
+        let a2 = lane_min(g(2), g(6));
+        let a3 = lane_min(g(3), g(7));
+        lane_min(lane_min(a0, a2), lane_min(a1, a3))
     }
+}
+
+/// The lane-wise minimum of two cost vectors (costs are never NaN).
+#[inline(always)]
+fn lane_min<const N: usize>(a: [f64; N], b: [f64; N]) -> [f64; N] {
+    core::array::from_fn(|n| if b[n] < a[n] { b[n] } else { a[n] })
 }
 
 #[cfg(test)]
@@ -259,9 +279,11 @@ mod tests {
             let fd: [f64; 4] = core::array::from_fn(|_| limit.x * (2.0 * uniform(&mut seed) - 1.0));
             let fq: [f64; 4] = core::array::from_fn(|_| limit.y * (2.0 * uniform(&mut seed) - 1.0));
             assert!(terms.all_inside(&fd, &fq));
-            let fast = terms.min_child_costs(&fd, &fq, &inputs[0], None, true);
-            let checked = terms.min_child_costs(&fd, &fq, &inputs[0], None, false);
+            let fast = terms.min_child_costs::<4, false>(&fd, &fq, &inputs[0], None, true);
+            let checked = terms.min_child_costs::<4, false>(&fd, &fq, &inputs[0], None, false);
             assert_eq!(fast.map(f64::to_bits), checked.map(f64::to_bits));
+            let tree = terms.min_child_costs::<4, true>(&fd, &fq, &inputs[0], None, false);
+            assert_eq!(tree.map(f64::to_bits), checked.map(f64::to_bits));
         }
     }
 }

@@ -125,7 +125,7 @@ impl<const H: usize> Tree<'_, H> {
         let (free_d, free_q) = self.free_lanes(i_d, i_q);
         let inside = self.cost.all_inside(&free_d, &free_q);
         counts.0[level - 1] += (N * N_STATES) as u32;
-        self.cost.min_child_costs(
+        self.cost.min_child_costs::<N, false>(
             &free_d,
             &free_q,
             &self.inputs[level - 1],
@@ -154,7 +154,7 @@ impl<const H: usize> Tree<'_, H> {
         let mut out = [0.0; N_STATES];
         for h in 0..2 {
             let parents_h: [usize; 4] = core::array::from_fn(|n| parents[4 * h + n]);
-            let m = self.cost.min_child_costs(
+            let m = self.cost.min_child_costs::<4, true>(
                 &half(&free_d, h),
                 &half(&free_q, h),
                 step,
@@ -212,27 +212,17 @@ pub fn precedes(a: (f64, u32, usize), b: (f64, u32, usize)) -> bool {
 
 /// `FIRST[parent][mask]`: the state in `mask` (bit j = state j) with the fewest leg
 /// transitions from `parent`, the lower index on a tie; 0 for an empty mask.
-const FIRST: [[u8; 256]; N_STATES] = order_table(false);
-/// `SECOND[parent][mask]`: the state after `FIRST[parent][mask]` in the same order (for a
-/// mask of at least two states; 0 otherwise).
-const SECOND: [[u8; 256]; N_STATES] = order_table(true);
+const FIRST: [[u8; 256]; N_STATES] = order_table();
 
-/// The first (or, with `second`, the second) state of each mask in the order of fewer
-/// transitions from the parent, then lower index.
-const fn order_table(second: bool) -> [[u8; 256]; N_STATES] {
+/// The first state of each mask in the order of fewer transitions from the parent, then
+/// lower index.
+const fn order_table() -> [[u8; 256]; N_STATES] {
     let mut t = [[0u8; 256]; N_STATES];
     let mut parent = 0;
     while parent < N_STATES {
         let mut mask = 1;
         while mask < 256 {
-            let first = first_of(parent, mask);
-            t[parent][mask] = if !second {
-                first as u8
-            } else if mask & !(1 << first) != 0 {
-                first_of(parent, mask & !(1 << first)) as u8
-            } else {
-                0
-            };
+            t[parent][mask] = first_of(parent, mask) as u8;
             mask += 1;
         }
         parent += 1;
@@ -264,16 +254,39 @@ fn equal_mask(key: &[f64; N_STATES], m: f64) -> u8 {
     mask
 }
 
-/// `key` with the candidates in `mask` set to `+inf`.
-#[inline(always)]
-fn without(key: &[f64; N_STATES], mask: u8) -> [f64; N_STATES] {
-    core::array::from_fn(|j| {
-        if (mask >> j) & 1 == 0 {
-            key[j]
-        } else {
-            f64::INFINITY
+/// `ORDER_KEY[parent][j] = 8 transitions(parent, j) + j`: the ties rule of SPEC 4 (fewer
+/// leg transitions, then lower index) as one number per candidate, distinct within a row.
+const ORDER_KEY: [[u8; N_STATES]; N_STATES] = order_keys();
+
+const fn order_keys() -> [[u8; N_STATES]; N_STATES] {
+    let mut t = [[0u8; N_STATES]; N_STATES];
+    let mut parent = 0;
+    while parent < N_STATES {
+        let mut j = 0;
+        while j < N_STATES {
+            t[parent][j] = TRANSITIONS[parent][j] * N_STATES as u8 + j as u8;
+            j += 1;
         }
-    })
+        parent += 1;
+    }
+    t
+}
+
+/// The candidates' places in the order of SPEC 4 as integers: the key's bits, shifted above
+/// [`ORDER_KEY`]. For keys that are `+0`, positive or `+inf` (never NaN or negative, as
+/// costs and squared norms are) the bits rank like the values, and equal values have equal
+/// bits, so comparing two of these integers is [`precedes`]; they are all distinct, and
+/// the candidate is the low three bits.
+#[inline(always)]
+fn ranks(key: &[f64; N_STATES], parent: usize) -> [u128; N_STATES] {
+    let tie = &ORDER_KEY[parent];
+    core::array::from_fn(|j| ((key[j].to_bits() as u128) << 8) | tie[j] as u128)
+}
+
+/// The candidate of a rank from [`ranks`].
+#[inline(always)]
+fn candidate(rank: u128) -> usize {
+    (rank & 7) as usize
 }
 
 /// The best and the second best of eight candidates with costs `g` (SPEC 5): the first
@@ -282,29 +295,36 @@ fn without(key: &[f64; N_STATES], mask: u8) -> [f64; N_STATES] {
 /// [`same_voltage_mask`] of the first, but computed without waiting for the first:
 ///
 /// - if the best is a zero vector, the second best is the best active vector (1 to 6);
-/// - otherwise it is the second of the whole order: the second of the candidates tied at
-///   the smallest cost if there are several, else the first at the next cost.
+/// - otherwise it is the second of the whole order (the other zero vector shares no
+///   voltage with an active one).
+///
+/// A knock-out over the distinct integer [`ranks`] (scalar compares and selects, shorter
+/// than masks of vector compares): each match keeps the winner and the best it has beaten;
+/// the runner-up of the whole is the better of the winner's runner-up and the other
+/// side's winner.
 #[inline(always)]
 pub fn best_two(g: &[f64; N_STATES], parent: usize) -> [usize; 2] {
-    const ZERO: u8 = 0b1000_0001;
-    let row_first = &FIRST[parent];
-    let m1 = min8(g);
-    let at_m1 = equal_mask(g, m1);
-    let first = row_first[at_m1 as usize] as usize;
-    let m_active = min8(&without(g, ZERO));
-    let best_active = row_first[(equal_mask(g, m_active) & !ZERO) as usize] as usize;
-    let m2 = min8(&without(g, at_m1));
-    let next = if at_m1.count_ones() >= 2 {
-        SECOND[parent][at_m1 as usize]
-    } else {
-        row_first[(equal_mask(g, m2) & !at_m1) as usize]
-    } as usize;
+    let r = ranks(g, parent);
+    let pair = |a: u128, b: u128| if a < b { (a, b) } else { (b, a) };
+    let merge = |a: (u128, u128), b: (u128, u128)| {
+        if a.0 < b.0 {
+            (a.0, a.1.min(b.0))
+        } else {
+            (b.0, b.1.min(a.0))
+        }
+    };
+    let (first, runner_up) = merge(
+        merge(pair(r[0], r[4]), pair(r[2], r[6])),
+        merge(pair(r[1], r[5]), pair(r[3], r[7])),
+    );
+    let best_active = (r[1].min(r[2]).min(r[3])).min(r[4].min(r[5]).min(r[6]));
+    let first = candidate(first);
     let second = if is_zero_vector(first) {
         best_active
     } else {
-        next
+        runner_up
     };
-    [first, second]
+    [first, candidate(second)]
 }
 
 /// The first of the eight candidates in the order of SPEC 4 ([`precedes`]), ranked by
