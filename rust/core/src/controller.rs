@@ -4,7 +4,9 @@ use crate::cost::{free_limit, CostTerms};
 use crate::math::sin_cos;
 use crate::model::PredictionModel;
 use crate::params::{ControllerConfig, Error, MotorParams, Strategy, MAX_HORIZON};
-use crate::search::{decide_bnb, decide_full, decide_im, decide_single, Decision, Tree};
+use crate::search::{
+    decide_bnb, decide_full, decide_im, decide_im_inline, decide_single, Decision, Tree,
+};
 use crate::switching::{nearest_zero_vector, N_STATES, TRANSITIONS};
 use nalgebra::Vector2;
 
@@ -136,6 +138,8 @@ impl Controller {
         match self.config.strategy {
             Strategy::Single => decide_single(&tree, i1, applied),
             Strategy::Full => decide_full(&tree, i1, applied),
+            // Inlined at horizon 2 only: faster there, slower at 3 (see decide_im_inline).
+            Strategy::Im if H == 2 => decide_im_inline(&tree, i1, applied, self.config.im_cost),
             Strategy::Im => decide_im(&tree, i1, applied, self.config.im_cost),
             Strategy::Bnb => decide_bnb(&tree, i1, applied),
         }

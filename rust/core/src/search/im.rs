@@ -125,6 +125,19 @@ pub fn decide_im<const H: usize>(
     applied: usize,
     im_cost: ImCost,
 ) -> Decision {
+    decide_im_inline(tree, i1, applied, im_cost)
+}
+
+/// [`decide_im`], inlined into the caller. Measured on the portable build (batch means),
+/// inlining made IM-2 faster (83 -> 77 ns) and IM-3 slower (149 -> 179 ns), so the
+/// controller picks one by horizon.
+#[inline(always)]
+pub fn decide_im_inline<const H: usize>(
+    tree: &Tree<'_, H>,
+    i1: Vector2<f64>,
+    applied: usize,
+    im_cost: ImCost,
+) -> Decision {
     let mut counts = Counts::default();
     let level1 = tree.expand(i1, applied, 1, &mut counts);
     let mut kept = Nodes::<2>::new();

@@ -10,7 +10,7 @@ mod single;
 
 pub use bnb::decide_bnb;
 pub use full::decide_full;
-pub use im::decide_im;
+pub use im::{decide_im, decide_im_inline};
 pub use single::decide_single;
 
 pub use crate::cost::Children;
