@@ -46,7 +46,9 @@ def register(subparsers: Any) -> None:
         description="Simulate one of the paper's scenarios in closed loop and save the traces.",
     )
     p.add_argument("--scenario", required=True, choices=scenarios.names())
-    p.add_argument("--strategy", default="im", choices=("single", "full", "im"))
+    p.add_argument("--engine", default="auto", choices=("auto", "rust", "python"),
+                   help="closed loop in Rust (auto: when available) or in Python")  # fmt: skip
+    p.add_argument("--strategy", default="im", choices=("single", "full", "im", "bnb"))
     p.add_argument("--horizon", type=int, default=None, help="default 1 (single) or 2")
     p.add_argument("--im-cost", default="terminal", choices=("terminal", "accumulated"))
     p.add_argument("--lambda-sw", type=float, default=0.0, help="switching-effort weight")
@@ -80,7 +82,7 @@ def main(args: Any) -> int:
 def _simulate(args: Any) -> int:
     from . import _core
     from . import report as rep
-    from . import simulation as sim
+    from .sweep import simulate
 
     scenario = scenarios.get(args.scenario, args.quick)
     if args.t_end is not None:
@@ -110,7 +112,7 @@ def _simulate(args: Any) -> int:
         seed=args.seed,
     )
     start = time.perf_counter()
-    r = sim.run(cfg)
+    r = simulate(cfg, args.engine)
     wall = time.perf_counter() - start
     r.save_npz(args.out)
     if args.csv:
