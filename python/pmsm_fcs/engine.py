@@ -38,7 +38,7 @@ import numpy as np
 
 from . import _core
 from .errors import ParameterError
-from .simulation import SHARED, Results, SimConfig, sample_profile
+from .simulation import Results, SimConfig, check_shared, sample_profile
 
 #: SimConfig fields the Rust engine reproduces. A field added to SimConfig later (a feature
 #: not ported yet) is refused with a ParameterError unless it keeps its default.
@@ -189,13 +189,7 @@ def run_rust_batch(
     for i, c in enumerate(configs):
         _check_ported(c, i)
     first = configs[0]
-    for i, c in enumerate(configs):
-        for name in SHARED:
-            if getattr(c, name) != getattr(first, name):
-                raise ParameterError(
-                    f"configs[{i}].{name} = {getattr(c, name)!r} is not allowed in this batch: "
-                    f"every drive must share {name} = {getattr(first, name)!r}"
-                )
+    check_shared(configs)
     n_max = max(c.n_periods for c in configs)
     t = np.arange(n_max) * first.ts
     w_ref, t_load, i_q_ref = (

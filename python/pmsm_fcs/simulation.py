@@ -459,6 +459,21 @@ SHARED = (
     "angle_offset", "speed_divider", "held_speed", "substeps",
 )  # fmt: skip
 _NOISE_CHUNK = 4096
+
+
+def check_shared(configs: Sequence[SimConfig]) -> None:
+    """Raise :class:`ParameterError` unless every config shares the :data:`SHARED` fields
+    of the first (one controller and one plant kind serve a whole batch)."""
+    first = configs[0]
+    for i, c in enumerate(configs):
+        for name in SHARED:
+            if getattr(c, name) != getattr(first, name):
+                raise ParameterError(
+                    f"configs[{i}].{name} = {getattr(c, name)!r} is not allowed in this batch: "
+                    f"every drive must share {name} = {getattr(first, name)!r}"
+                )
+
+
 _REPORT_EVERY = 2048
 
 
@@ -483,13 +498,7 @@ def run_batch(
             f"configs = {configs!r} is not allowed: expected a non-empty sequence of SimConfig"
         )
     first = configs[0]
-    for i, c in enumerate(configs):
-        for name in SHARED:
-            if getattr(c, name) != getattr(first, name):
-                raise ParameterError(
-                    f"configs[{i}].{name} = {getattr(c, name)!r} is not allowed in this batch: "
-                    f"every drive must share {name} = {getattr(first, name)!r}"
-                )
+    check_shared(configs)
     n_drives = len(configs)
     n_max = max(c.n_periods for c in configs)
     ts, div = first.ts, first.speed_divider
