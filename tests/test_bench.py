@@ -171,3 +171,48 @@ def test_sphere_bench_reports_nodes_and_budget_hits():
     assert 0 <= ev["budget_hits"] <= 3000
     table = bench.format_table(doc)
     assert "sphere-8-l2" in table and "budget" in table
+
+
+def test_the_header_names_the_vector_level(report):
+    h = report["header"]
+    assert h["simd_levels"] == list(pf.simd_levels())
+    # Without --simd the bench runs at the widest level the CPU has.
+    assert h["simd_level"] == h["simd_levels"][-1]
+
+
+def test_simd_caps_the_level_for_the_run_and_restores_it(tmp_path, capsys):
+    before = pf.simd_level()
+    path = tmp_path / "b.json"
+    argv = ["bench", "--quick", "--decisions", "2000", "--strategies", "single",
+            "--simd", "baseline", "--json", str(path)]  # fmt: skip
+    assert cli.main(argv) == 0
+    assert json.loads(path.read_text())["header"]["simd_level"] == "baseline"
+    assert pf.simd_level() == before
+    with pytest.raises(SystemExit) as exit_:
+        cli.main(["bench", "--quick", "--simd", "sse9"])
+    assert exit_.value.code == 2
+    assert "argument --simd: invalid choice: 'sse9'" in capsys.readouterr().err
+
+
+def test_simd_compare_times_every_level_of_the_dispatched_strategies(tmp_path, capsys):
+    before = pf.simd_level()
+    path = tmp_path / "b.json"
+    argv = ["bench", "--quick", "--decisions", "2000", "--strategies", "single", "full-3",
+            "im-2", "--simd-compare", "--json", str(path)]  # fmt: skip
+    assert cli.main(argv) == 0
+    sec = json.loads(path.read_text())["simd"]
+    assert sec["levels"] == list(pf.simd_levels()) and sec["active"] == before
+    # im is compiled once: only single and full are timed per level.
+    assert [r["name"] for r in sec["strategies"]] == ["single", "full-3"]
+    for r in sec["strategies"]:
+        for level in sec["levels"]:
+            times = r["batch_mean_ns"][level]
+            assert len(times) == sec["rounds"] and all(t > 0 for t in times)
+            assert r["median_ns"][level] == float(np.median(times))
+            assert r["min_ns"][level] == min(times)
+        assert r["ratio_to_baseline"]["baseline"] == 1.0
+    assert pf.simd_level() == before
+    # The table shows the section.
+    assert cli.main(argv[:-2]) == 0
+    out = capsys.readouterr().out
+    assert "vector levels" in out and "full-3" in out.split("vector levels")[1]

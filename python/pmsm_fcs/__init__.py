@@ -17,7 +17,17 @@ Examples
 from __future__ import annotations
 
 from . import engine, errors, motors, plant, reference, simulation, switching, transforms
-from ._core import MAX_HORIZON, Controller, Decision, Eso, MotorParams, SpeedPi
+from ._core import (
+    MAX_HORIZON,
+    Controller,
+    Decision,
+    Eso,
+    MotorParams,
+    SpeedPi,
+    set_simd_level,
+    simd_level,
+    simd_levels,
+)
 from ._core import __version__ as __version__
 from .analysis import metrics
 from .current_loop import CurrentLoop
@@ -69,6 +79,9 @@ __all__ = [
     "run_rust",
     "run_rust_batch",
     "scenarios",
+    "set_simd_level",
+    "simd_level",
+    "simd_levels",
     "simulate_open_loop",
     "simulation",
     "switching",

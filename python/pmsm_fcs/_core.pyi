@@ -45,6 +45,9 @@ __all__ = [
     "_time_decisions",
     "default_i_q_limit",
     "mtpa_i_d",
+    "set_simd_level",
+    "simd_level",
+    "simd_levels",
     "simulate_closed_loop",
 ]
 
@@ -323,3 +326,8 @@ def _null_decide(
     applied: int,
 ) -> None: ...
 def _build_info() -> dict[str, Any]: ...
+
+# Vector instructions of the single-step and full searches (the same results at every level).
+def simd_levels() -> list[str]: ...
+def simd_level() -> str: ...
+def set_simd_level(level: str) -> str: ...

@@ -386,6 +386,9 @@ def header() -> dict[str, Any]:
         "build_profile": build["profile"],
         "target_arch": build["target_arch"],
         "target_features": list(build["target_features"]),
+        # The vector instructions of the single-step and full searches (chosen at run time).
+        "simd_level": _core.simd_level(),
+        "simd_levels": list(_core.simd_levels()),
         "version": _core.__version__,
         "commit": git_commit(),
         "python": platform.python_version(),
@@ -402,8 +405,11 @@ def run_bench(
     decisions: Optional[int] = None,
     quick: bool = False,
     progress: Optional[Callable[[str], None]] = None,
+    simd_compare: bool = False,
 ) -> dict[str, Any]:
-    """Measure every strategy in ``specs``; the document that ``--json`` writes."""
+    """Measure every strategy in ``specs``; the document that ``--json`` writes.
+    ``simd_compare``: also time the single-step and full searches at every vector level
+    (:mod:`pmsm_fcs.bench_simd`, the document's ``simd`` key)."""
     if not (isinstance(budget_us, (int, float)) and budget_us > 0 and budget_us < 1e12):
         raise ParameterError(f"budget_us = {budget_us!r} is not allowed: expected a number > 0")
     if decisions is None:
@@ -433,7 +439,7 @@ def run_bench(
         say(f"timing {spec.name}")
         results.append(measure(spec, states, args, budget_us * 1e3, decisions, python_calls,
                                reference_calls, reference_seconds, py_overhead))  # fmt: skip
-    return {
+    doc = {
         "schema": "pmsm-fcs-bench/1",
         "header": header(),
         "settings": {
@@ -453,6 +459,11 @@ def run_bench(
         "null_call": null,
         "strategies": results,
     }
+    if simd_compare:
+        from . import bench_simd
+
+        doc["simd"] = bench_simd.run(specs, states, decisions, say)
+    return doc
 
 
 # -- the table --------------------------------------------------------------------------
@@ -481,6 +492,8 @@ def format_table(doc: dict[str, Any]) -> str:
     lines = [
         f"pmsm-fcs {h['version']} ({commit}), {h['build_profile']} build [{feats}], "
         f"{h['cpu']}, {h['cores']} cores, Python {h['python']}",
+        f"vector level of single and full: {h['simd_level']} (this CPU: "
+        f"{', '.join(h['simd_levels'])})",
         f"states: {st['count']:,} measurements from one closed-loop run ({st['scenario']}); "
         f"{100 * st['saturated_fraction']:.0f}% with i_q* at the limit",
         f"clock overhead subtracted from every latency: Rust {clock:.0f} ns, Python "
@@ -557,6 +570,14 @@ def register(subparsers: Any) -> None:
     p.add_argument("--json", metavar="FILE", default=None,
                    help="also write the results as JSON ('-' for stdout, no table)")  # fmt: skip
     p.add_argument("--quick", action="store_true", help="fewer decisions: ends in seconds")
+    p.add_argument("--simd", choices=["auto", *_core.simd_levels()], default="auto",
+                   help="vector instructions of single and full for this run (default auto: "
+                   "the widest this CPU has; results are the same at every level)")  # fmt: skip
+    p.add_argument(
+        "--simd-compare",
+        action="store_true",
+        help="also time single and full-N at every vector level, interleaved",
+    )
     p.add_argument("--capi", action="store_true",
                    help="also time each decision through the C API (needs a source checkout, "
                    "cargo and cc)")  # fmt: skip
@@ -577,7 +598,13 @@ def main(args: Any) -> int:
         def say(msg: str) -> None:
             print(f"bench: {msg}", file=sys.stderr, flush=True)
 
-        doc = run_bench(specs, args.budget_us, args.decisions, args.quick, say)
+        level = getattr(args, "simd", "auto")
+        previous = _core.set_simd_level(_core.simd_levels()[-1] if level == "auto" else level)
+        try:
+            doc = run_bench(specs, args.budget_us, args.decisions, args.quick, say,
+                            simd_compare=getattr(args, "simd_compare", False))  # fmt: skip
+        finally:
+            _core.set_simd_level(previous)
         if getattr(args, "capi", False):
             from . import bench_capi
 
@@ -596,7 +623,12 @@ def main(args: Any) -> int:
         json.dump(doc, sys.stdout, indent=2)
         print()
         return 0
-    print(format_table(doc) + (bench_capi.format_section(doc) if "capi" in doc else ""))
+    text = format_table(doc)
+    if "simd" in doc:
+        from . import bench_simd
+
+        text += bench_simd.format_section(doc)
+    print(text + (bench_capi.format_section(doc) if "capi" in doc else ""))
     if args.json:
         outputs.write_text(args.json, json.dumps(doc, indent=2) + "\n")
         print(f"\nwrote {args.json}")

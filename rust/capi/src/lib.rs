@@ -312,7 +312,7 @@ pub(crate) fn check_storage<T>(ptr: *const T, name: &'static str) -> Result<(), 
     if ptr.is_null() {
         return Err((PMSM_FCS_ERR_NULL, Message::Null(name)));
     }
-    if (ptr as usize) % PMSM_FCS_ALIGN != 0 {
+    if !(ptr as usize).is_multiple_of(PMSM_FCS_ALIGN) {
         return Err((
             PMSM_FCS_ERR_ALIGNMENT,
             Message::Alignment(name, ptr as usize),

@@ -5,9 +5,10 @@ use crate::math::sin_cos;
 use crate::model::PredictionModel;
 use crate::params::{ControllerConfig, Error, MotorParams, Strategy, MAX_HORIZON};
 use crate::search::{
-    decide_bnb, decide_full, decide_im, decide_im_inline, decide_single, decide_sphere, Decision,
-    Outcome, Tree,
+    decide_bnb, decide_full_with, decide_im, decide_im_inline, decide_single, decide_sphere,
+    Decision, Outcome, Tree,
 };
+use crate::simd::{self, Kernel};
 use crate::switching::{nearest_zero_vector, N_STATES, TRANSITIONS};
 use nalgebra::Vector2;
 
@@ -214,15 +215,46 @@ impl Controller {
     /// a const parameter so that each search is compiled for its tree's shape).
     #[inline(always)]
     fn search<const H: usize>(&self, m: &Measurement, applied: usize) -> Decision {
+        let enumeration = Enumeration::<H> {
+            ctrl: self,
+            m,
+            applied,
+        };
+        // The enumerations gain from wider vectors (crate::simd); the other searches are
+        // chains of dependent steps and measured no faster with them. (Full stops at
+        // horizon 4: larger trees are not compiled per level.)
+        if H <= 4 && matches!(self.config.strategy, Strategy::Single | Strategy::Full) {
+            return simd::run(enumeration);
+        }
         let (tree, i1) = self.tree::<H>(m, applied);
         match self.config.strategy {
-            Strategy::Single => decide_single(&tree, i1, applied),
-            Strategy::Full => decide_full(&tree, i1, applied),
-            // Inlined at horizon 2 only: faster there, slower at 3 (see decide_im_inline).
+            Strategy::Single | Strategy::Full => enumeration.run::<2>(),
             Strategy::Im if H == 2 => decide_im_inline(&tree, i1, applied, self.config.im_cost),
             Strategy::Im => decide_im(&tree, i1, applied, self.config.im_cost),
             Strategy::Bnb => decide_bnb(&tree, i1, applied),
             Strategy::Sphere => self.sphere_at::<H>(m, applied, &[]).decision,
+        }
+    }
+}
+
+/// One decision of the single-step or full search, for [`simd::run`].
+struct Enumeration<'c, 'm, const H: usize> {
+    ctrl: &'c Controller,
+    m: &'m Measurement,
+    applied: usize,
+}
+
+impl<const H: usize> Kernel for Enumeration<'_, '_, H> {
+    type Output = Decision;
+
+    /// Everything from the measurement to the decision, inlined (see [`Kernel`]).
+    #[inline(always)]
+    fn run<const L: usize>(self) -> Decision {
+        let (tree, i1) = self.ctrl.tree::<H>(self.m, self.applied);
+        if self.ctrl.config.strategy == Strategy::Single {
+            decide_single(&tree, i1, self.applied)
+        } else {
+            decide_full_with::<H, L>(&tree, i1, self.applied)
         }
     }
 }

@@ -10,7 +10,8 @@
 //! controller that could be flashed. The project's spec fixes every detail (state order,
 //! timing, cost, ties, evaluation counting); its sections are cited as `spec §n`.
 #![cfg_attr(not(feature = "std"), no_std)]
-#![forbid(unsafe_code)]
+// `unsafe` only in `simd`, to call code compiled for CPU features the CPU has.
+#![deny(unsafe_code)]
 
 pub mod controller;
 pub mod cost;
@@ -18,6 +19,8 @@ pub mod math;
 pub mod model;
 pub mod params;
 pub mod search;
+#[allow(unsafe_code)]
+pub mod simd;
 pub mod speed;
 pub mod switching;
 

@@ -9,6 +9,7 @@ mod params;
 mod plant;
 mod signals;
 mod sim;
+mod simd;
 mod speed;
 mod timing;
 
@@ -26,5 +27,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<speed::Eso>()?;
     sim::register(m)?;
     timing::register(m)?;
+    simd::register(m)?;
     Ok(())
 }

@@ -96,7 +96,7 @@ fn free_drive(motor: MotorParams, speed_loop: SpeedLoop) -> Drive {
 /// Drive `i` of a batch with dead time (even `i`) and a d-axis reference other than 0
 /// (MTPA for `i % 3 == 1`, -0.5 A for `i % 3 == 2`).
 fn with_options(mut drive: Drive, i: usize) -> Drive {
-    if i % 2 == 0 {
+    if i.is_multiple_of(2) {
         drive.plant = drive.plant.with_dead_time(2e-6).unwrap();
     }
     drive.d_axis = match i % 3 {

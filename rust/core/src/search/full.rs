@@ -90,7 +90,8 @@ type Level2 = ([f64; N_STATES], [f64; N_STATES], [f64; N_STATES], bool);
 /// The same numbers as [`values`]: the sums are `g1 + g2` and then `+ m`, left to right
 /// (eq. 12), and `min_l (s + g_l) = s + min_l g_l` because rounding is monotone.
 ///
-/// `L`: nodes per leaf group (2 fills an SSE2 register; 4 measured no faster).
+/// `L`: nodes per leaf group (2 fills an SSE2 register, 8 an AVX-512 one; with SSE2 or
+/// AVX2, 4 measured slower than 2).
 #[inline(always)]
 fn values_3<const H: usize, const L: usize>(
     tree: &Tree<'_, H>,
@@ -129,6 +130,17 @@ pub fn decide_full<const H: usize>(
     i1: Vector2<f64>,
     applied: usize,
 ) -> Decision {
+    decide_full_with::<H, 2>(tree, i1, applied)
+}
+
+/// [`decide_full`] with `L` nodes per leaf group at horizon 3 (the width of
+/// [`crate::simd::Kernel`]: the same numbers for every `L`, only the instructions differ).
+#[inline(always)]
+pub fn decide_full_with<const H: usize, const L: usize>(
+    tree: &Tree<'_, H>,
+    i1: Vector2<f64>,
+    applied: usize,
+) -> Decision {
     let mut counts = Counts::default();
     let level1 = tree.expand(i1, applied, 1, &mut counts);
     // A first-level candidate's cost is the minimum over its continuations (spec §4).
@@ -137,7 +149,7 @@ pub fn decide_full<const H: usize>(
         && !tree.cost.saturate
         && CostTerms::zero_vectors_vanish(&tree.inputs[H - 1]);
     let value = if fast3 {
-        values_3::<H, 2>(tree, &level1, &mut counts)
+        values_3::<H, L>(tree, &level1, &mut counts)
     } else if H > 1 && tree.cost.saturate {
         values::<H, true>(tree, &level1, &mut counts)
     } else if H > 1 {

@@ -10,7 +10,7 @@ mod single;
 mod sphere;
 
 pub use bnb::decide_bnb;
-pub use full::decide_full;
+pub use full::{decide_full, decide_full_with};
 pub use im::{decide_im, decide_im_inline};
 pub use single::decide_single;
 pub use sphere::decide_sphere;

@@ -3,6 +3,7 @@
 use super::{finish, first_in_order, Counts, Decision, Tree};
 use nalgebra::Vector2;
 
+#[inline(always)]
 pub fn decide_single<const H: usize>(
     tree: &Tree<'_, H>,
     i1: Vector2<f64>,

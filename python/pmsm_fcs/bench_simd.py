@@ -1,0 +1,107 @@
+"""The vector-instruction levels side by side, for ``pmsm-fcs bench --simd-compare``.
+
+The single-step and full searches are compiled once per level (``pf.simd_levels()``:
+``baseline`` = SSE2 on x86-64, ``avx2``, ``avx512``) and the widest the CPU has is used
+(``rust/core/src/simd.rs``); the decisions are the same numbers at every level, only the
+instructions differ. This times each such strategy's in-core batch mean at every level in
+interleaved rounds (level by level within a round, the rounds one after another, so that a
+change of the machine's load falls on every level alike) on the bench's recorded states,
+and reports the median and the minimum over the rounds and the ratio of each level's median
+to the baseline's: measured side by side in one run.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Callable, Optional
+
+import numpy as np
+
+from . import _core
+
+#: Strategies whose instructions depend on the level (the others are compiled once).
+DISPATCHED = ("single", "full")
+#: Interleaved rounds per strategy.
+ROUNDS = 5
+
+
+def batch_mean_ns(ctrl: Any, states: dict[str, np.ndarray], decisions: int) -> float:
+    """The in-core batch mean [ns] of ``decisions`` decisions of ``ctrl`` (after a warm-up)."""
+    cols = [states[k] for k in ("i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref", "applied")]
+    raw = _core._time_decisions(ctrl, *cols, decisions, max(1_000, decisions // 10))
+    return float(raw["batch_ns"]) / int(raw["decisions"])
+
+
+def run(
+    specs: Sequence[Any],
+    states: dict[str, np.ndarray],
+    decisions: int,
+    progress: Optional[Callable[[str], None]] = None,
+    rounds: int = ROUNDS,
+) -> dict[str, Any]:
+    """The ``simd`` section of the bench document for the dispatched strategies of
+    ``specs`` (bench :class:`~pmsm_fcs.bench.Spec` objects)."""
+    say = progress or (lambda _msg: None)
+    levels = list(_core.simd_levels())
+    active = _core.simd_level()
+    rows = []
+    try:
+        for spec in specs:
+            if spec.strategy not in DISPATCHED:
+                continue
+            say(f"timing {spec.name} at every vector level ({', '.join(levels)})")
+            ctrl = _core.Controller(
+                _core.MotorParams.paper(),
+                ts=30e-6,
+                strategy=spec.strategy,
+                horizon=spec.horizon,
+                cost=spec.cost,
+            )
+            times: dict[str, list[float]] = {name: [] for name in levels}
+            for _ in range(rounds):
+                for name in levels:
+                    _core.set_simd_level(name)
+                    times[name].append(batch_mean_ns(ctrl, states, decisions))
+            median = {k: float(np.median(v)) for k, v in times.items()}
+            rows.append(
+                {
+                    "name": spec.name,
+                    "batch_mean_ns": times,
+                    "median_ns": median,
+                    "min_ns": {k: float(min(v)) for k, v in times.items()},
+                    "ratio_to_baseline": {k: v / median["baseline"] for k, v in median.items()},
+                }
+            )
+    finally:
+        _core.set_simd_level(active)
+    return {
+        "levels": levels,
+        "active": active,
+        "rounds": rounds,
+        "decisions": decisions,
+        "strategies": rows,
+    }
+
+
+def format_section(doc: dict[str, Any]) -> str:
+    """The ``simd`` section as text (empty when it has no strategies)."""
+    sec = doc["simd"]
+    if not sec["strategies"]:
+        return "\n\nvector levels: none of the strategies is compiled per level (single, full-N)"
+    levels = sec["levels"]
+    lines = [
+        "",
+        "",
+        f"vector levels, in-core batch mean [ns]: median (min) of {sec['rounds']} interleaved "
+        f"rounds of {sec['decisions']:,} decisions; ratio = median / baseline's median "
+        f"(the rest of this bench ran at {sec['active']})",
+        f"{'strategy':<13}" + "".join(f"{name:>24}" for name in levels),
+    ]
+    for r in sec["strategies"]:
+        cells = "".join(
+            f"{r['median_ns'][k]:>9,.0f} ({r['min_ns'][k]:,.0f}) x{r['ratio_to_baseline'][k]:.2f}"
+            .rjust(24)
+            for k in levels
+        )  # fmt: skip
+        lines.append(f"{r['name']:<13}{cells}")
+    return "\n".join(lines)

@@ -1,0 +1,151 @@
+"""The vector-instruction levels of the single-step and full searches (``pf.simd_levels``).
+
+Every level this CPU has must decide exactly as the plain-Python reference (bit for bit,
+as ``test_hypothesis_controller`` checks the default level), and a batch must come out the
+same at every level; the level is chosen from what the CPU reports and can only be capped.
+"""
+
+from __future__ import annotations
+
+import math
+import platform
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+
+import pmsm_fcs as pf
+from pmsm_fcs import reference
+
+from strategies import (
+    costs,
+    extreme_cases,
+    lambdas,
+    measurements,
+    motors,
+    offsets,
+    sample_times,
+)
+
+LEVELS = pf.simd_levels()
+ENUMERATIONS = [("single", 1), ("full", 1), ("full", 2), ("full", 3), ("full", 4)]
+EXAMPLES = {("full", 4): 20, ("full", 3): 60}
+
+
+@pytest.fixture
+def level(request):
+    """Runs the test at the level ``request.param`` and restores the previous one."""
+    previous = pf.set_simd_level(request.param)
+    assert pf.simd_level() == request.param
+    yield request.param
+    pf.set_simd_level(previous)
+
+
+def _same(d, r) -> None:
+    assert (d.state, d.evaluations, d.limited, d.fault) == (
+        r.state,
+        r.evaluations,
+        r.limited,
+        r.fault,
+    )
+    assert d.cost == r.cost or (math.isnan(d.cost) and math.isnan(r.cost))
+
+
+@pytest.mark.parametrize("level", LEVELS, indirect=True)
+@pytest.mark.parametrize(("strategy", "horizon"), ENUMERATIONS)
+def test_every_level_equals_the_reference(level, strategy, horizon):
+    @settings(
+        max_examples=EXAMPLES.get((strategy, horizon), 150),
+        deadline=None,
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+    @given(
+        motor=motors(), ts=sample_times, lam=lambdas, offset=offsets, cost=costs, m=measurements()
+    )
+    def check(motor, ts, lam, offset, cost, m):
+        kw = dict(
+            ts=ts, strategy=strategy, horizon=horizon, lambda_sw=lam, angle_offset=offset, cost=cost
+        )
+        _same(pf.Controller(motor, **kw).decide(*m), reference.Controller(motor, **kw).decide(*m))
+
+    check()
+
+
+@pytest.mark.parametrize("level", LEVELS, indirect=True)
+@pytest.mark.parametrize(("strategy", "horizon"), ENUMERATIONS[:4])
+def test_every_level_equals_the_reference_at_the_extremes(level, strategy, horizon):
+    @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    @given(case=extreme_cases(), lam=lambdas, cost=costs, ts=sample_times)
+    def check(case, lam, cost, ts):
+        motor, m = case
+        kw = dict(ts=ts, strategy=strategy, horizon=horizon, lambda_sw=lam, cost=cost)
+        _same(pf.Controller(motor, **kw).decide(*m), reference.Controller(motor, **kw).decide(*m))
+
+    check()
+
+
+def test_a_batch_is_the_same_at_every_level():
+    rng = np.random.default_rng(3)
+    n = 4_000
+    motor = pf.MotorParams.paper()
+    cols = dict(
+        i_d=rng.uniform(-12, 12, n),
+        i_q=rng.uniform(-12, 12, n),
+        theta_e=rng.uniform(-7, 7, n),
+        w_e=rng.uniform(-3000, 3000, n),
+        i_d_ref=rng.uniform(-2, 2, n),
+        i_q_ref=rng.uniform(-11, 11, n),
+        applied=rng.integers(0, 8, n).astype(np.uint8),
+    )
+    previous = pf.simd_level()
+    try:
+        for strategy, horizon in ENUMERATIONS:
+            ctrl = pf.Controller(motor, strategy=strategy, horizon=horizon, lambda_sw=0.01)
+            results = []
+            for name in LEVELS:
+                pf.set_simd_level(name)
+                results.append(ctrl.decide_batch(**cols, details=True))
+            for other in results[1:]:
+                for key, value in results[0].items():
+                    np.testing.assert_array_equal(other[key], value, err_msg=key, strict=True)
+    finally:
+        pf.set_simd_level(previous)
+
+
+def _cpu_flags() -> set[str]:
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("flags"):
+            return set(line.split(":", 1)[1].split())
+    raise AssertionError("no flags line in /proc/cpuinfo")
+
+
+@pytest.mark.skipif(
+    platform.machine() != "x86_64" or not Path("/proc/cpuinfo").is_file(),
+    reason="the CPU's flags are read from Linux's /proc/cpuinfo on x86-64",
+)
+def test_the_levels_are_what_the_cpu_reports():
+    flags = _cpu_flags()
+    expected = ["baseline"]
+    if "avx2" in flags:
+        expected.append("avx2")
+        if "avx512f" in flags:
+            expected.append("avx512")
+    assert LEVELS == expected
+    # Without a cap the widest is used.
+    assert pf.simd_level() == expected[-1]
+
+
+def test_set_simd_level_returns_the_previous_level_and_checks_its_argument():
+    start = pf.simd_level()
+    try:
+        assert pf.set_simd_level("baseline") == start
+        assert pf.simd_level() == "baseline"
+        assert pf.set_simd_level(LEVELS[-1]) == "baseline"
+        with pytest.raises(pf.ParameterError, match=r"level = 'sse9'.*baseline"):
+            pf.set_simd_level("sse9")
+        with pytest.raises(pf.ArgumentTypeError, match="level"):
+            pf.set_simd_level(2)
+        assert pf.simd_level() == LEVELS[-1], "a bad argument changes nothing"
+    finally:
+        pf.set_simd_level(start)
