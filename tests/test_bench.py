@@ -198,14 +198,18 @@ def test_simd_compare_times_every_level_of_the_dispatched_strategies(tmp_path, c
     before = pf.simd_level()
     path = tmp_path / "b.json"
     argv = ["bench", "--quick", "--decisions", "2000", "--strategies", "single", "full-3",
-            "im-2", "--simd-compare", "--json", str(path)]  # fmt: skip
+            "im-2", "im-3", "bnb-3", "--simd-compare", "--json", str(path)]  # fmt: skip
     assert cli.main(argv) == 0
     sec = json.loads(path.read_text())["simd"]
     assert sec["levels"] == list(pf.simd_levels()) and sec["active"] == before
-    # im is compiled once: only single and full are timed per level.
-    assert [r["name"] for r in sec["strategies"]] == ["single", "full-3"]
+    # IM-3 and bnb are compiled once: only single, full and IM-2 are timed per level.
+    assert [r["name"] for r in sec["strategies"]] == ["single", "full-3", "im-2"]
     for r in sec["strategies"]:
-        for level in sec["levels"]:
+        spec = bench.parse_spec(r["name"])
+        own = pf.Controller(pf.MotorParams.paper(), strategy=spec.strategy,
+                            horizon=spec.horizon).simd_levels  # fmt: skip
+        assert list(r["batch_mean_ns"]) == own
+        for level in own:
             times = r["batch_mean_ns"][level]
             assert len(times) == sec["rounds"] and all(t > 0 for t in times)
             assert r["median_ns"][level] == float(np.median(times))

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import pmsm_fcs as pf
 from pmsm_fcs import reference
@@ -29,7 +30,8 @@ from strategies import (
 )
 
 LEVELS = pf.simd_levels()
-ENUMERATIONS = [("single", 1), ("full", 1), ("full", 2), ("full", 3), ("full", 4)]
+# The searches compiled per vector level (Controller.simd_levels).
+ENUMERATIONS = [("single", 1), ("full", 1), ("full", 2), ("full", 3), ("full", 4), ("im", 2)]
 EXAMPLES = {("full", 4): 20, ("full", 3): 60}
 
 
@@ -61,19 +63,27 @@ def test_every_level_equals_the_reference(level, strategy, horizon):
         suppress_health_check=[HealthCheck.too_slow],
     )
     @given(
-        motor=motors(), ts=sample_times, lam=lambdas, offset=offsets, cost=costs, m=measurements()
+        motor=motors(),
+        ts=sample_times,
+        lam=lambdas,
+        offset=offsets,
+        cost=costs,
+        im_cost=st.sampled_from(pf._core.IM_COSTS),
+        m=measurements(),
     )
-    def check(motor, ts, lam, offset, cost, m):
+    def check(motor, ts, lam, offset, cost, im_cost, m):
         kw = dict(
             ts=ts, strategy=strategy, horizon=horizon, lambda_sw=lam, angle_offset=offset, cost=cost
         )
+        if strategy == "im":
+            kw["im_cost"] = im_cost
         _same(pf.Controller(motor, **kw).decide(*m), reference.Controller(motor, **kw).decide(*m))
 
     check()
 
 
 @pytest.mark.parametrize("level", LEVELS, indirect=True)
-@pytest.mark.parametrize(("strategy", "horizon"), ENUMERATIONS[:4])
+@pytest.mark.parametrize(("strategy", "horizon"), [c for c in ENUMERATIONS if c[1] <= 3])
 def test_every_level_equals_the_reference_at_the_extremes(level, strategy, horizon):
     @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
     @given(case=extreme_cases(), lam=lambdas, cost=costs, ts=sample_times)
@@ -147,5 +157,31 @@ def test_set_simd_level_returns_the_previous_level_and_checks_its_argument():
         with pytest.raises(pf.ArgumentTypeError, match="level"):
             pf.set_simd_level(2)
         assert pf.simd_level() == LEVELS[-1], "a bad argument changes nothing"
+    finally:
+        pf.set_simd_level(start)
+
+
+def test_each_controller_names_the_levels_its_search_runs_at():
+    motor = pf.MotorParams.paper()
+
+    def levels(strategy, horizon, **kw):
+        return pf.Controller(motor, strategy=strategy, horizon=horizon, **kw).simd_levels
+
+    # Compiled once: the baseline only.
+    for strategy, horizon in [("im", 3), ("im", 4), ("bnb", 3), ("sphere", 5)]:
+        assert levels(strategy, horizon) == ["baseline"]
+    # AVX-512 only where it measured faster (full-3); the others stop at AVX2.
+    assert levels("full", 3) == LEVELS
+    for strategy, horizon in [("single", 1), ("full", 2), ("full", 4), ("im", 2)]:
+        assert levels(strategy, horizon) == LEVELS[:2]
+    start = pf.simd_level()
+    try:
+        for name in LEVELS:
+            pf.set_simd_level(name)
+            for strategy, horizon in [("full", 3), ("single", 1), ("bnb", 3)]:
+                ctrl = pf.Controller(motor, strategy=strategy, horizon=horizon)
+                own = ctrl.simd_levels
+                # The level it uses: the cap, lowered to its own widest.
+                assert ctrl.simd_level == own[min(LEVELS.index(name), len(own) - 1)]
     finally:
         pf.set_simd_level(start)

@@ -1,7 +1,8 @@
 """The vector-instruction levels side by side, for ``pmsm-fcs bench --simd-compare``.
 
-The single-step and full searches are compiled once per level (``pf.simd_levels()``:
-``baseline`` = SSE2 on x86-64, ``avx2``, ``avx512``) and the widest the CPU has is used
+Single step, full enumeration and IM-2 are compiled once per level (``pf.simd_levels()``:
+``baseline`` = SSE2 on x86-64, ``avx2``, ``avx512``; each search up to the widest that
+measured faster for it, ``Controller.simd_levels``) and the widest the CPU has is used
 (``rust/core/src/simd.rs``); the decisions are the same numbers at every level, only the
 instructions differ. This times each such strategy's in-core batch mean at every level in
 interleaved rounds (level by level within a round, the rounds one after another, so that a
@@ -19,8 +20,6 @@ import numpy as np
 
 from . import _core
 
-#: Strategies whose instructions depend on the level (the others are compiled once).
-DISPATCHED = ("single", "full")
 #: Interleaved rounds per strategy.
 ROUNDS = 5
 
@@ -47,9 +46,6 @@ def run(
     rows = []
     try:
         for spec in specs:
-            if spec.strategy not in DISPATCHED:
-                continue
-            say(f"timing {spec.name} at every vector level ({', '.join(levels)})")
             ctrl = _core.Controller(
                 _core.MotorParams.paper(),
                 ts=30e-6,
@@ -57,9 +53,13 @@ def run(
                 horizon=spec.horizon,
                 cost=spec.cost,
             )
-            times: dict[str, list[float]] = {name: [] for name in levels}
+            own = list(ctrl.simd_levels)  # the levels its search is compiled for
+            if len(own) < 2:
+                continue
+            say(f"timing {spec.name} at every vector level ({', '.join(own)})")
+            times: dict[str, list[float]] = {name: [] for name in own}
             for _ in range(rounds):
-                for name in levels:
+                for name in own:
                     _core.set_simd_level(name)
                     times[name].append(batch_mean_ns(ctrl, states, decisions))
             median = {k: float(np.median(v)) for k, v in times.items()}
@@ -84,23 +84,24 @@ def run(
 
 
 def format_section(doc: dict[str, Any]) -> str:
-    """The ``simd`` section as text (empty when it has no strategies)."""
+    """The ``simd`` section as text."""
     sec = doc["simd"]
     if not sec["strategies"]:
-        return "\n\nvector levels: none of the strategies is compiled per level (single, full-N)"
+        return ("\n\nvector levels: none of these strategies is compiled per level "
+                "(single, full-N, im-2 are)")  # fmt: skip
     levels = sec["levels"]
     lines = [
         "",
         "",
         f"vector levels, in-core batch mean [ns]: median (min) of {sec['rounds']} interleaved "
-        f"rounds of {sec['decisions']:,} decisions; ratio = median / baseline's median "
-        f"(the rest of this bench ran at {sec['active']})",
+        f"rounds of {sec['decisions']:,} decisions; ratio = median / baseline's median; "
+        f"'-': not compiled for that level (the rest of this bench ran at {sec['active']})",
         f"{'strategy':<13}" + "".join(f"{name:>24}" for name in levels),
     ]
     for r in sec["strategies"]:
         cells = "".join(
-            f"{r['median_ns'][k]:>9,.0f} ({r['min_ns'][k]:,.0f}) x{r['ratio_to_baseline'][k]:.2f}"
-            .rjust(24)
+            (f"{r['median_ns'][k]:>9,.0f} ({r['min_ns'][k]:,.0f}) "
+             f"x{r['ratio_to_baseline'][k]:.2f}" if k in r["median_ns"] else "-").rjust(24)
             for k in levels
         )  # fmt: skip
         lines.append(f"{r['name']:<13}{cells}")

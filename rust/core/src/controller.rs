@@ -5,8 +5,8 @@ use crate::math::sin_cos;
 use crate::model::PredictionModel;
 use crate::params::{ControllerConfig, Error, MotorParams, Strategy, MAX_HORIZON};
 use crate::search::{
-    decide_bnb, decide_full_with, decide_im, decide_im_inline, decide_single, decide_sphere,
-    Decision, Outcome, Tree,
+    decide_bnb, decide_full, decide_full_with, decide_im, decide_im_inline, decide_single,
+    decide_sphere, Decision, Outcome, Tree,
 };
 use crate::simd::{self, Kernel};
 use crate::switching::{nearest_zero_vector, N_STATES, TRANSITIONS};
@@ -118,6 +118,36 @@ impl Controller {
         self.decide(m).map(Outcome::of)
     }
 
+    /// The vector level this controller's decisions use now: the widest that
+    /// [`simd::active`] allows for its search, `Baseline` for searches compiled once.
+    pub fn simd_level(&self) -> simd::Level {
+        simd::active().min(self.simd_widest())
+    }
+
+    /// The widest vector level this controller's search is compiled for (`Baseline` for
+    /// searches compiled once; the CPU may have less: [`simd::available`]).
+    pub fn simd_widest(&self) -> simd::Level {
+        self.vector_widest().unwrap_or(simd::Level::Baseline)
+    }
+
+    /// The widest vector level this configuration's search is compiled for (`None`: the
+    /// search is compiled once, at the baseline). Single step, full enumeration and IM-2
+    /// gain from wider vectors (`crate::simd`); IM-3 and -4 measured no faster, and the
+    /// recursive searches (bnb, sphere) cannot be compiled per level this way. AVX-512
+    /// only for full-3, whose leaf pass holds eight nodes per register; for the other
+    /// trees it measured slower than AVX2 on this project's machine (`pmsm-fcs bench
+    /// --simd-compare`, batch means: single 55 against 39 ns, full-2 93 against 85,
+    /// full-4 2,613 against 2,075; full-3 208 against 385).
+    fn vector_widest(&self) -> Option<simd::Level> {
+        match (self.config.strategy, self.config.horizon) {
+            (Strategy::Full, 3) => Some(simd::Level::Avx512),
+            (Strategy::Single, _) | (Strategy::Full, 1..=4) | (Strategy::Im, 2) => {
+                Some(simd::Level::Avx2)
+            }
+            _ => None,
+        }
+    }
+
     fn check(m: &Measurement) -> Result<usize, Error> {
         if m.applied as usize >= N_STATES {
             return Err(Error::StateIndex {
@@ -215,21 +245,20 @@ impl Controller {
     /// a const parameter so that each search is compiled for its tree's shape).
     #[inline(always)]
     fn search<const H: usize>(&self, m: &Measurement, applied: usize) -> Decision {
-        let enumeration = Enumeration::<H> {
-            ctrl: self,
-            m,
-            applied,
-        };
-        // The enumerations gain from wider vectors (crate::simd); the other searches are
-        // chains of dependent steps and measured no faster with them. (Full stops at
-        // horizon 4: larger trees are not compiled per level.)
-        if H <= 4 && matches!(self.config.strategy, Strategy::Single | Strategy::Full) {
-            return simd::run(enumeration);
+        if let (true, Some(widest)) = (H <= 4, self.vector_widest()) {
+            let kernel = Enumeration::<H> {
+                ctrl: self,
+                m,
+                applied,
+            };
+            return simd::run(kernel, widest);
         }
         let (tree, i1) = self.tree::<H>(m, applied);
         match self.config.strategy {
-            Strategy::Single | Strategy::Full => enumeration.run::<2>(),
-            Strategy::Im if H == 2 => decide_im_inline(&tree, i1, applied, self.config.im_cost),
+            // Single, full and IM-2 do not reach here (compiled per level above); kept out
+            // of line: inlined, their trees would bloat this function.
+            Strategy::Single => decide_single(&tree, i1, applied),
+            Strategy::Full => decide_full(&tree, i1, applied),
             Strategy::Im => decide_im(&tree, i1, applied, self.config.im_cost),
             Strategy::Bnb => decide_bnb(&tree, i1, applied),
             Strategy::Sphere => self.sphere_at::<H>(m, applied, &[]).decision,
@@ -237,7 +266,8 @@ impl Controller {
     }
 }
 
-/// One decision of the single-step or full search, for [`simd::run`].
+/// One decision of a search compiled per vector level ([`Controller::vector_widest`]),
+/// for [`simd::run`].
 struct Enumeration<'c, 'm, const H: usize> {
     ctrl: &'c Controller,
     m: &'m Measurement,
@@ -251,7 +281,10 @@ impl<const H: usize> Kernel for Enumeration<'_, '_, H> {
     #[inline(always)]
     fn run<const L: usize>(self) -> Decision {
         let (tree, i1) = self.ctrl.tree::<H>(self.m, self.applied);
-        if self.ctrl.config.strategy == Strategy::Single {
+        // IM-2 inlined (see search::decide_im_inline).
+        if self.ctrl.config.strategy == Strategy::Im {
+            decide_im_inline(&tree, i1, self.applied, self.ctrl.config.im_cost)
+        } else if self.ctrl.config.strategy == Strategy::Single {
             decide_single(&tree, i1, self.applied)
         } else {
             decide_full_with::<H, L>(&tree, i1, self.applied)

@@ -1,5 +1,6 @@
 //! The stage cost (spec §4, paper eq. 8-9 and 12-13).
 
+use crate::lanes;
 use crate::math::abs;
 use crate::model::StepInputs;
 use crate::params::Cost;
@@ -151,9 +152,9 @@ impl CostTerms {
         g: &[f64; N_STATES],
     ) -> [f64; N_STATES] {
         if SAT {
-            core::array::from_fn(|j| self.add(acc[j], g[j]))
+            lanes::from_fn(|j| self.add(acc[j], g[j]))
         } else {
-            core::array::from_fn(|j| acc[j] + g[j])
+            lanes::from_fn(|j| acc[j] + g[j])
         }
     }
 
@@ -354,13 +355,13 @@ impl CostTerms {
                 f64::INFINITY
             }
         };
-        let mut best: [f64; N] = core::array::from_fn(|n| {
+        let mut best: [f64; N] = lanes::from_fn(|n| {
             let (i_d, i_q) = (free_d[n], free_q[n]);
             limited(i_d, i_q, error::<L2>(i_d - r_d, i_q - r_q))
         });
         for j in 1..N_STATES - 1 {
             let (u_d, u_q) = (step.d[j], step.q[j]);
-            let g: [f64; N] = core::array::from_fn(|n| {
+            let g: [f64; N] = lanes::from_fn(|n| {
                 let (i_d, i_q) = (free_d[n] + u_d, free_q[n] + u_q);
                 limited(i_d, i_q, error::<L2>(i_d - r_d, i_q - r_q))
             });
@@ -444,7 +445,7 @@ fn add_switching<const SAT: bool>(g: f64, w: f64) -> f64 {
 /// The lane-wise minimum of two cost vectors (costs are never NaN).
 #[inline(always)]
 fn lane_min<const N: usize>(a: [f64; N], b: [f64; N]) -> [f64; N] {
-    core::array::from_fn(|n| if b[n] < a[n] { b[n] } else { a[n] })
+    lanes::from_fn(|n| if b[n] < a[n] { b[n] } else { a[n] })
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@
 
 pub mod controller;
 pub mod cost;
+mod lanes;
 pub mod math;
 pub mod model;
 pub mod params;

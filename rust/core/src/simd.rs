@@ -1,8 +1,8 @@
-//! Runtime choice of the vector instructions for the enumerations (single step and full
-//! N-step search), in the one portable build.
+//! Runtime choice of the vector instructions for single step, full N-step enumeration and
+//! IM-2, in the one portable build.
 //!
 //! The portable build targets baseline x86-64 (SSE2: two doubles per register, two-operand
-//! instructions). The enumerations are wide, independent lane-by-lane arithmetic, and on
+//! instructions). These searches are wide, independent lane-by-lane arithmetic, and on
 //! a CPU with AVX2 (VEX encoding: three operands, fewer register copies) or AVX-512F
 //! (eight doubles per register: the eight children of a node in one register) the same
 //! source compiles to fewer instructions. [`run`] compiles a [`Kernel`] three times, once
@@ -24,7 +24,7 @@
 
 use core::sync::atomic::{AtomicU8, Ordering};
 
-/// Which vector instructions the enumerations use, in increasing order of width.
+/// Which vector instructions the searches use, in increasing order of width.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 #[repr(u8)]
 pub enum Level {
@@ -134,18 +134,27 @@ pub fn set_cap(cap: Level) -> Level {
     previous
 }
 
-/// Runs `kernel` with the widest instructions [`active`] allows.
+/// Runs `kernel` with the widest instructions that [`active`] allows, up to `widest`
+/// (the widest that makes this work faster: wider is not always faster).
 #[inline(always)]
-pub fn run<K: Kernel>(kernel: K) -> K::Output {
-    match active() {
+pub fn run<K: Kernel>(kernel: K, widest: Level) -> K::Output {
+    match active().min(widest) {
         #[cfg(target_arch = "x86_64")]
-        // SAFETY: `active()` returned Avx512, so the CPU has AVX-512F and AVX2 (module docs).
+        // SAFETY: `active()` returned Avx512 (a `min` never raises it), so the CPU has
+        // AVX-512F and AVX2 (module docs).
         Level::Avx512 => unsafe { x86::avx512(kernel) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `active()` returned Avx2 or above, so the CPU has AVX2.
         Level::Avx2 => unsafe { x86::avx2(kernel) },
-        _ => kernel.run::<2>(),
+        _ => baseline(kernel),
     }
+}
+
+/// `kernel` with the build's own features; out of line like the other levels, so that
+/// the caller stays small (inlined, it slowed the searches beside it: IM-2 by 10 %).
+#[inline(never)]
+fn baseline<K: Kernel>(kernel: K) -> K::Output {
+    kernel.run::<2>()
 }
 
 #[cfg(target_arch = "x86_64")]

@@ -5,7 +5,9 @@
 //! it while this one compares.
 
 use pmsm_fcs_core::simd::{self, Level};
-use pmsm_fcs_core::{Controller, ControllerConfig, Cost, Measurement, MotorParams, Strategy};
+use pmsm_fcs_core::{
+    Controller, ControllerConfig, Cost, ImCost, Measurement, MotorParams, Strategy,
+};
 
 /// A deterministic stream of numbers in [0, 1) (xorshift64).
 struct Rng(u64);
@@ -22,7 +24,7 @@ impl Rng {
     }
 }
 
-/// Measurements that reach every path of the enumerations: inside and beyond the current
+/// Measurements that reach every path of the searches: inside and beyond the current
 /// limit, references at and past the limit, costs that overflow, input terms that are not
 /// finite (huge speeds), every applied state.
 fn measurements(rng: &mut Rng, i_max: f64, n: usize) -> Vec<Measurement> {
@@ -83,51 +85,58 @@ fn every_available_level_decides_as_the_baseline() {
     let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
     let states = measurements(&mut rng, motor.i_max, 2_000);
     let mut compared = 0;
-    for strategy in [Strategy::Single, Strategy::Full] {
-        for horizon in 1..=4 {
-            if strategy == Strategy::Single && horizon > 1 {
-                continue;
-            }
-            for cost in [Cost::L1, Cost::L2] {
-                for lambda_sw in [0.0, 0.05] {
-                    for ts in [30e-6, 100e-6] {
-                        let config = ControllerConfig {
-                            strategy,
-                            horizon,
-                            cost,
-                            lambda_sw,
-                            ts,
-                            ..ControllerConfig::paper_im()
-                        };
-                        let ctrl = Controller::new(motor, config).expect("valid controller");
-                        simd::set_cap(Level::Baseline);
-                        assert_eq!(simd::active(), Level::Baseline);
-                        // Fewer states at horizon 4 (4,680 evaluations each; unoptimised
-                        // test builds).
-                        let states = &states[..if horizon == 4 { 300 } else { states.len() }];
-                        let baseline = decide_all(&ctrl, states);
-                        for level in Level::ALL.into_iter().filter(|&l| l <= available) {
-                            simd::set_cap(level);
-                            assert_eq!(simd::active(), level, "the cap selects the level");
-                            let got = decide_all(&ctrl, states);
-                            for (k, (a, b)) in baseline.iter().zip(&got).enumerate() {
-                                assert_eq!(
-                                    a,
-                                    b,
-                                    "{} at {strategy:?}-{horizon} {cost:?} lambda_sw {lambda_sw} \
+    // The searches compiled per level (Controller::simd_widest above the baseline).
+    let searches = [
+        (Strategy::Single, 1, ImCost::Terminal),
+        (Strategy::Full, 1, ImCost::Terminal),
+        (Strategy::Full, 2, ImCost::Terminal),
+        (Strategy::Full, 3, ImCost::Terminal),
+        (Strategy::Full, 4, ImCost::Terminal),
+        (Strategy::Im, 2, ImCost::Terminal),
+        (Strategy::Im, 2, ImCost::Accumulated),
+    ];
+    for (strategy, horizon, im_cost) in searches {
+        for cost in [Cost::L1, Cost::L2] {
+            for lambda_sw in [0.0, 0.05] {
+                for ts in [30e-6, 100e-6] {
+                    let config = ControllerConfig {
+                        strategy,
+                        horizon,
+                        cost,
+                        lambda_sw,
+                        ts,
+                        im_cost,
+                        ..ControllerConfig::paper_im()
+                    };
+                    let ctrl = Controller::new(motor, config).expect("valid controller");
+                    assert!(ctrl.simd_widest() > Level::Baseline);
+                    simd::set_cap(Level::Baseline);
+                    assert_eq!(simd::active(), Level::Baseline);
+                    // Fewer states at horizon 4 (4,680 evaluations each; unoptimised
+                    // test builds).
+                    let states = &states[..if horizon == 4 { 300 } else { states.len() }];
+                    let baseline = decide_all(&ctrl, states);
+                    for level in Level::ALL.into_iter().filter(|&l| l <= available) {
+                        simd::set_cap(level);
+                        assert_eq!(simd::active(), level, "the cap selects the level");
+                        let got = decide_all(&ctrl, states);
+                        for (k, (a, b)) in baseline.iter().zip(&got).enumerate() {
+                            assert_eq!(
+                                a,
+                                b,
+                                "{} at {strategy:?}-{horizon} {cost:?} lambda_sw {lambda_sw} \
                                      ts {ts}, state {k}: {:?}",
-                                    level.name(),
-                                    states[k]
-                                );
-                            }
-                            compared += got.len();
+                                level.name(),
+                                states[k]
+                            );
                         }
+                        compared += got.len();
                     }
                 }
             }
         }
     }
-    assert!(compared >= 4 * 2 * 2 * 2 * states.len());
+    assert!(compared >= 6 * 2 * 2 * 2 * states.len());
     // A cap above what the CPU has leaves what it has.
     simd::set_cap(Level::Avx512);
     assert_eq!(simd::active(), available);

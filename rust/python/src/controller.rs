@@ -464,6 +464,23 @@ impl Controller {
     fn angle_offset(&self) -> f64 {
         self.inner.config().angle_offset
     }
+    /// The vector level this controller's decisions use now (``pmsm_fcs.simd_level``,
+    /// lowered to the widest its search is compiled for).
+    #[getter]
+    fn simd_level(&self) -> &'static str {
+        self.inner.simd_level().name()
+    }
+    /// The levels this controller's search runs at on this CPU (``("baseline",)`` for
+    /// searches compiled once: IM-3/4, bnb, sphere).
+    #[getter]
+    fn simd_levels(&self) -> Vec<&'static str> {
+        let top = core_::simd::available().min(self.inner.simd_widest());
+        core_::simd::Level::ALL
+            .into_iter()
+            .filter(|&l| l <= top)
+            .map(|l| l.name())
+            .collect()
+    }
 
     fn __repr__(&self) -> String {
         let c = self.inner.config();

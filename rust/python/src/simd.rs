@@ -1,4 +1,4 @@
-//! Which vector instructions the enumerations use (`pmsm_fcs_core::simd`): read and cap
+//! Which vector instructions single step, full enumeration and IM-2 use (`pmsm_fcs_core::simd`): read and cap
 //! the process-wide level. Results never depend on it, only speed does.
 
 use crate::args;
@@ -16,7 +16,8 @@ pub fn simd_levels() -> Vec<&'static str> {
         .collect()
 }
 
-/// The level single-step and full searches use now.
+/// The widest level that single step, full enumeration and IM-2 may use now (each up to
+/// its own widest: ``Controller.simd_levels``).
 #[pyfunction]
 pub fn simd_level() -> &'static str {
     simd::active().name()

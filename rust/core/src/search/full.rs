@@ -10,6 +10,7 @@
 
 use super::{finish, first_in_order, min8, Children, Counts, Decision, Tree};
 use crate::cost::CostTerms;
+use crate::lanes;
 use crate::switching::N_STATES;
 use nalgebra::Vector2;
 
@@ -99,29 +100,32 @@ fn values_3<const H: usize, const L: usize>(
     counts: &mut Counts,
 ) -> [f64; N_STATES] {
     // Level 2, per level-1 node j: the sums to its children, their free responses, and
-    // whether none of their leaves can be beyond the limit.
-    let level2: [Level2; N_STATES] = core::array::from_fn(|j| {
+    // whether none of their leaves can be beyond the limit. (Loops, not closures: a
+    // closure this large stays out of line, compiled without crate::simd's features.)
+    let mut level2: [Level2; N_STATES] =
+        [([0.0; N_STATES], [0.0; N_STATES], [0.0; N_STATES], false); N_STATES];
+    for (j, node) in level2.iter_mut().enumerate() {
         let i = Vector2::new(level1.i_d[j], level1.i_q[j]);
         let c = tree.expand(i, j, 2, counts);
         let (d, q) = tree.free_lanes(&c.i_d, &c.i_q);
         let acc = tree.cost.add_each::<false>(&[level1.g[j]; N_STATES], &c.g);
-        (acc, d, q, tree.cost.all_inside(&d, &q))
-    });
+        *node = (acc, d, q, tree.cost.all_inside(&d, &q));
+    }
     counts.0[2] += (N_STATES * N_STATES * N_STATES) as u32;
     let step = &tree.inputs[H - 1];
-    core::array::from_fn(|j| {
-        let (acc, d, q, inside) = &level2[j];
+    let mut value = [0.0; N_STATES];
+    for (v, (acc, d, q, inside)) in value.iter_mut().zip(&level2) {
         let mut m = [0.0; N_STATES];
         for p in 0..N_STATES / L {
-            let group =
-                |a: &[f64; N_STATES]| -> [f64; L] { core::array::from_fn(|n| a[L * p + n]) };
+            let group = |a: &[f64; N_STATES]| -> [f64; L] { lanes::from_fn(|n| a[L * p + n]) };
             let g = tree
                 .cost
                 .min_leaves::<L>(&group(d), &group(q), step, *inside);
             m[L * p..L * p + L].copy_from_slice(&g);
         }
-        min8(&core::array::from_fn(|k| acc[k] + m[k]))
-    })
+        *v = min8(&lanes::from_fn(|k| acc[k] + m[k]));
+    }
+    value
 }
 
 /// The decision of the full enumeration at horizon H (1 to 4).

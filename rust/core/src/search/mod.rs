@@ -18,6 +18,7 @@ pub use sphere::decide_sphere;
 pub use crate::cost::Children;
 
 use crate::cost::CostTerms;
+use crate::lanes;
 use crate::math::abs;
 use crate::model::{PredictionModel, SpeedTerms, StepInputs};
 use crate::params::MAX_HORIZON;
@@ -148,7 +149,7 @@ impl<const H: usize> Tree<'_, H> {
         parents: &[usize; N],
     ) -> Option<[[f64; N_STATES]; N]> {
         self.switching
-            .map(|table| core::array::from_fn(|n| table[parents[n]]))
+            .map(|table| lanes::from_fn(|n| table[parents[n]]))
     }
 
     /// For `N` nodes at horizon step `level - 1` (currents `i_d[n]`, `i_q[n]`, states
@@ -190,8 +191,7 @@ impl<const H: usize> Tree<'_, H> {
         let inside = self.cost.all_inside(&free_d, &free_q);
         counts.0[level - 1] += (N_STATES * N_STATES) as u32;
         let step = &self.inputs[level - 1];
-        let half =
-            |a: &[f64; N_STATES], h: usize| -> [f64; 4] { core::array::from_fn(|n| a[4 * h + n]) };
+        let half = |a: &[f64; N_STATES], h: usize| -> [f64; 4] { lanes::from_fn(|n| a[4 * h + n]) };
         if self.switching.is_none() && !self.cost.saturate && CostTerms::zero_vectors_vanish(step) {
             // The common case: six distinct children per node (see CostTerms::min_leaves).
             let mut out = [0.0; N_STATES];
@@ -205,7 +205,7 @@ impl<const H: usize> Tree<'_, H> {
         }
         let mut out = [0.0; N_STATES];
         for h in 0..2 {
-            let parents_h: [usize; 4] = core::array::from_fn(|n| parents[4 * h + n]);
+            let parents_h: [usize; 4] = lanes::from_fn(|n| parents[4 * h + n]);
             let m = self.cost.min_child_costs::<4, true>(
                 &half(&free_d, h),
                 &half(&free_q, h),
@@ -332,7 +332,7 @@ const fn order_keys() -> [[u8; N_STATES]; N_STATES] {
 #[inline(always)]
 fn ranks(key: &[f64; N_STATES], parent: usize) -> [u128; N_STATES] {
     let tie = &ORDER_KEY[parent];
-    core::array::from_fn(|j| ((key[j].to_bits() as u128) << 8) | tie[j] as u128)
+    lanes::from_fn(|j| ((key[j].to_bits() as u128) << 8) | tie[j] as u128)
 }
 
 /// The candidate of a rank from [`ranks`].
