@@ -8,6 +8,7 @@ import contextlib
 import errno
 import json
 import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -152,3 +153,20 @@ def test_reproduce_on_a_full_disk_keeps_the_previous_results(tmp_path, monkeypat
             assert "Traceback" not in proc.stderr
         assert code == 1
         assert {p.name: p.read_text() for p in out.iterdir()} == previous
+
+
+def test_written_files_get_the_mode_a_plain_open_gives(tmp_path):
+    old = os.umask(0o027)
+    try:
+        new = tmp_path / "new.json"
+        outputs.write_text(new, "{}")
+        assert stat.S_IMODE(new.stat().st_mode) == 0o640  # 0o666 less the umask
+        kept = tmp_path / "kept.csv"
+        kept.write_text("a")
+        os.chmod(kept, 0o604)
+        outputs.write_text(kept, "b")
+        assert kept.read_text() == "b"
+        assert stat.S_IMODE(kept.stat().st_mode) == 0o604  # the replaced file's mode
+    finally:
+        os.umask(old)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.csv", "new.json"]

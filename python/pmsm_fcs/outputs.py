@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import secrets
 import shutil
 import stat
 import tempfile
@@ -94,20 +95,35 @@ def check_dir(option: str, path: Any) -> Path:
 
 @contextlib.contextmanager
 def atomic_file(path: Any) -> Iterator[Path]:
-    """A temporary path beside ``path`` (same extension); renamed onto ``path`` on success."""
+    """A temporary path beside ``path`` (same extension); renamed onto ``path`` on success.
+
+    The file gets the mode a plain ``open(path, "w")`` would give it: the mode of the file it
+    replaces, else ``0o666`` less the umask (not ``tempfile.mkstemp``'s private ``0o600``).
+    """
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(
-        prefix=f".{target.name}.", suffix=f".part{target.suffix}", dir=target.parent
-    )
-    os.close(fd)
-    tmp_path = Path(tmp)
+    tmp_path = _new_file(target.parent, f".{target.name}.", f".part{target.suffix}")
     try:
         yield tmp_path
+        with contextlib.suppress(FileNotFoundError):
+            os.chmod(tmp_path, stat.S_IMODE(target.stat().st_mode))
         os.replace(tmp_path, target)
     finally:
         with contextlib.suppress(FileNotFoundError):
             tmp_path.unlink()
+
+
+def _new_file(folder: Path, prefix: str, suffix: str) -> Path:
+    """A new empty file in ``folder`` with a unique name, created with mode ``0o666`` less
+    the umask (``O_EXCL``: never an existing file)."""
+    for _ in range(100):
+        p = folder / f"{prefix}{secrets.token_hex(6)}{suffix}"
+        try:
+            os.close(os.open(p, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        except FileExistsError:
+            continue
+        return p
+    raise FileExistsError(f"no unused temporary name in {folder}")
 
 
 def write_text(path: Any, text: str) -> None:
