@@ -51,8 +51,15 @@ def _same(d, r) -> None:
 
 @pytest.mark.parametrize(("strategy", "horizon"), CONFIGS)
 def test_rust_equals_reference(strategy, horizon):
+    check_rust_equals_reference(strategy, horizon, EXAMPLES.get((strategy, horizon), 200))
+
+
+def check_rust_equals_reference(strategy: str, horizon: int, max_examples: int) -> None:
+    """Rust and the reference, bit for bit, on random motors, settings and measurements
+    (also run at every vector level by ``test_simd``)."""
+
     @settings(
-        max_examples=EXAMPLES.get((strategy, horizon), 200),
+        max_examples=max_examples,
         deadline=None,
         suppress_health_check=[HealthCheck.too_slow],
     )
@@ -297,10 +304,19 @@ from strategies import extreme_cases  # noqa: E402
 
 @pytest.mark.parametrize(("strategy", "horizon"), [c for c in CONFIGS if c[1] <= 3])
 def test_rust_equals_reference_at_the_extremes(strategy, horizon):
-    # Bit for bit also where norms would underflow, costs overflow and predictions are
-    # huge: the limit test and the costs stay exact, and a finite cost that overflows is
-    # the largest double (never inf, which means "beyond the limit").
-    @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+    check_rust_equals_reference_at_the_extremes(strategy, horizon, 150)
+
+
+def check_rust_equals_reference_at_the_extremes(
+    strategy: str, horizon: int, max_examples: int
+) -> None:
+    """Bit for bit also where norms would underflow, costs overflow and predictions are
+    huge: the limit test and the costs stay exact, and a finite cost that overflows is
+    the largest double (never inf, which means "beyond the limit")."""
+
+    @settings(
+        max_examples=max_examples, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+    )
     @given(case=extreme_cases(), lam=lambdas, cost=costs, ts=sample_times)
     def check(case, lam, cost, ts):
         motor, m = case

@@ -1,4 +1,4 @@
-"""The vector-instruction levels of the single-step and full searches (``pf.simd_levels``).
+"""The vector-instruction levels of single, full and IM-2 (``pf.simd_levels``).
 
 Every level this CPU has must decide exactly as the plain-Python reference (bit for bit,
 as ``test_hypothesis_controller`` checks the default level), and a batch must come out the
@@ -7,27 +7,17 @@ same at every level; the level is chosen from what the CPU reports and can only 
 
 from __future__ import annotations
 
-import math
 import platform
 from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
+from test_hypothesis_controller import (
+    check_rust_equals_reference,
+    check_rust_equals_reference_at_the_extremes,
+)
 
 import pmsm_fcs as pf
-from pmsm_fcs import reference
-
-from strategies import (
-    costs,
-    extreme_cases,
-    lambdas,
-    measurements,
-    motors,
-    offsets,
-    sample_times,
-)
 
 LEVELS = pf.simd_levels()
 # The searches compiled per vector level (Controller.simd_levels).
@@ -44,55 +34,16 @@ def level(request):
     pf.set_simd_level(previous)
 
 
-def _same(d, r) -> None:
-    assert (d.state, d.evaluations, d.limited, d.fault) == (
-        r.state,
-        r.evaluations,
-        r.limited,
-        r.fault,
-    )
-    assert d.cost == r.cost or (math.isnan(d.cost) and math.isnan(r.cost))
-
-
 @pytest.mark.parametrize("level", LEVELS, indirect=True)
 @pytest.mark.parametrize(("strategy", "horizon"), ENUMERATIONS)
 def test_every_level_equals_the_reference(level, strategy, horizon):
-    @settings(
-        max_examples=EXAMPLES.get((strategy, horizon), 150),
-        deadline=None,
-        suppress_health_check=[HealthCheck.too_slow],
-    )
-    @given(
-        motor=motors(),
-        ts=sample_times,
-        lam=lambdas,
-        offset=offsets,
-        cost=costs,
-        im_cost=st.sampled_from(pf._core.IM_COSTS),
-        m=measurements(),
-    )
-    def check(motor, ts, lam, offset, cost, im_cost, m):
-        kw = dict(
-            ts=ts, strategy=strategy, horizon=horizon, lambda_sw=lam, angle_offset=offset, cost=cost
-        )
-        if strategy == "im":
-            kw["im_cost"] = im_cost
-        _same(pf.Controller(motor, **kw).decide(*m), reference.Controller(motor, **kw).decide(*m))
-
-    check()
+    check_rust_equals_reference(strategy, horizon, EXAMPLES.get((strategy, horizon), 150))
 
 
 @pytest.mark.parametrize("level", LEVELS, indirect=True)
 @pytest.mark.parametrize(("strategy", "horizon"), [c for c in ENUMERATIONS if c[1] <= 3])
 def test_every_level_equals_the_reference_at_the_extremes(level, strategy, horizon):
-    @settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-    @given(case=extreme_cases(), lam=lambdas, cost=costs, ts=sample_times)
-    def check(case, lam, cost, ts):
-        motor, m = case
-        kw = dict(ts=ts, strategy=strategy, horizon=horizon, lambda_sw=lam, cost=cost)
-        _same(pf.Controller(motor, **kw).decide(*m), reference.Controller(motor, **kw).decide(*m))
-
-    check()
+    check_rust_equals_reference_at_the_extremes(strategy, horizon, 100)
 
 
 def test_a_batch_is_the_same_at_every_level():
