@@ -13,20 +13,8 @@ use pmsm_fcs_core::model::PredictionModel;
 use pmsm_fcs_core::switching::transitions;
 use pmsm_fcs_core::{Controller, ControllerConfig, Cost, Measurement, MotorParams, Strategy};
 
-/// A deterministic stream of numbers in [0, 1) (xorshift64).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-}
+mod common;
+use common::Rng;
 
 /// What the oracle decides: state, cost, limited.
 type Outcome = (u8, f64, bool);
