@@ -126,6 +126,12 @@ impl<const H: usize> Search<'_, '_, H> {
         } else {
             N_STATES
         };
+        // The cheapest child first: when it is outside the sphere (the common case), so are
+        // the rest, and the node is left without ordering them.
+        let sum = self.tree.cost.add_if::<SAT>(acc, min8(&children.g));
+        if sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best) {
+            return;
+        }
         for k in sorted_by(|k| (children.g[k], 0, k)) {
             if k == skip {
                 continue;
