@@ -557,7 +557,7 @@ mod visiting_order {
             let budget = match case % 4 {
                 0 | 1 => DEFAULT_NODE_BUDGET,
                 2 => (8 * (horizon + 1)) as u32 + (rng.uniform() * 1000.0) as u32,
-                _ => u32::MAX,
+                _ => 3 * DEFAULT_NODE_BUDGET,
             };
             let motor = if case % 5 == 4 {
                 MotorParams {
@@ -618,7 +618,7 @@ mod visiting_order {
         }
         // The comparison covers cut searches and long ones, not only easy states.
         assert!(
-            hits > 60,
+            hits > 200 && hits < decisions - 200,
             "only {hits} budget hits in {decisions} decisions"
         );
         assert!(
