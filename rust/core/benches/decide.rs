@@ -6,11 +6,13 @@
 //! current limit as well as steady state. Criterion's estimate is the batch mean per
 //! decision. `pmsm-fcs bench` reports the latency distribution; this is the cargo view.
 //!
-//! Run: `cargo bench -p pmsm-fcs-core --bench decide` (add `-- im-2` to filter).
+//! Run: `cargo bench -p pmsm-fcs-core --bench decide` (add `-- im-2` or `-- sphere` to
+//! filter).
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use pmsm_fcs_core::{
     Controller, ControllerConfig, Cost, ImCost, Measurement, MotorParams, SpeedPi, Strategy,
+    MAX_HORIZON,
 };
 use std::time::Duration;
 
@@ -118,6 +120,35 @@ fn bench_decide(c: &mut Criterion) {
                 let m = &states[k];
                 k = if k + 1 == states.len() { 0 } else { k + 1 };
                 ctrl.decide(black_box(m)).expect("valid state")
+            })
+        });
+    }
+    // Sphere decoding as a drive runs it: each decision warm-started from the previous
+    // decision's sequence (the recorded periods are consecutive), squared error, the default
+    // node budget. The mean hides the budget-capped decisions that set the tail latency
+    // (`pmsm-fcs bench` reports those).
+    for horizon in [5, 8, 10] {
+        let cfg = ControllerConfig {
+            ts: TS,
+            strategy: Strategy::Sphere,
+            horizon,
+            lambda_sw: 0.0,
+            cost: Cost::L2,
+            angle_offset: 0.0,
+            ..ControllerConfig::paper_im()
+        };
+        let ctrl = Controller::new(MotorParams::paper(), cfg).expect("valid controller");
+        let (mut k, mut previous, mut len) = (0, [0u8; MAX_HORIZON], 0);
+        group.bench_function(format!("sphere-{horizon}-l2"), |b| {
+            b.iter(|| {
+                let m = &states[k];
+                k = if k + 1 == states.len() { 0 } else { k + 1 };
+                let o = ctrl
+                    .decide_with(black_box(m), &previous[..len])
+                    .expect("valid state");
+                previous = o.sequence;
+                len = o.sequence_len as usize;
+                o.decision
             })
         });
     }
