@@ -29,7 +29,12 @@
 //! tree exactly as the search would. Without a warm start the first dive (greedy) sets it.
 //! The current limit is a constraint: a node beyond it has partial distance `+inf` and
 //! is never entered. The minimum over a last level's eight leaves is taken without
-//! ordering them.
+//! ordering them, and a node whose cheapest child is already outside the sphere (most
+//! nodes) is left before its children are ordered. The order of the children is found by
+//! branches (an insertion sort), not computed as data: the search is a chain of dependent
+//! nodes, and the next node's current is then known once the branches are predicted,
+//! where a branch-free selection (measured: 10-25 % slower) makes every node wait for
+//! the previous one's costs.
 //!
 //! **`lambda_sw = 0`.** V0 and V7 apply the same (zero) voltage, so with no switching
 //! cost the common-mode direction `(1, 1, 1)` of the leg states has no cost: the two zero
@@ -132,13 +137,16 @@ impl<const H: usize> Search<'_, '_, H> {
         if sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best) {
             return;
         }
-        for k in sorted_by(|k| (children.g[k], 0, k)) {
+        let order = sorted_by(|k| (children.g[k], 0, k));
+        // The first child other than the redundant one is inside (tested above).
+        let start = (order[0] == skip) as usize;
+        for (n, &k) in order.iter().enumerate().skip(start) {
             if k == skip {
                 continue;
             }
             let sum = self.tree.cost.add_if::<SAT>(acc, children.g[k]);
             // Sorted ascending: once one child is outside the sphere, so are the rest.
-            if sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best) {
+            if n > start && (sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best)) {
                 break;
             }
             self.path[level - 1] = k as u8;
