@@ -126,27 +126,31 @@ impl<const H: usize> Search<'_, '_, H> {
             }
             return;
         }
+        // The redundant zero vector as if beyond the limit: never entered. (Selected lane by
+        // lane: a store into the copy would stall the vector loads that follow.)
         let skip = if self.dedup {
             redundant_zero(state)
         } else {
             N_STATES
         };
+        let g: [f64; N_STATES] = core::array::from_fn(|j| {
+            if j == skip {
+                f64::INFINITY
+            } else {
+                children.g[j]
+            }
+        });
         // The cheapest child first: when it is outside the sphere (the common case), so are
         // the rest, and the node is left without ordering them.
-        let sum = self.tree.cost.add_if::<SAT>(acc, min8(&children.g));
+        let sum = self.tree.cost.add_if::<SAT>(acc, min8(&g));
         if sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best) {
             return;
         }
-        let order = sorted_by(|k| (children.g[k], 0, k));
-        // The first child other than the redundant one is inside (tested above).
-        let start = (order[0] == skip) as usize;
-        for (n, &k) in order.iter().enumerate().skip(start) {
-            if k == skip {
-                continue;
-            }
-            let sum = self.tree.cost.add_if::<SAT>(acc, children.g[k]);
-            // Sorted ascending: once one child is outside the sphere, so are the rest.
-            if n > start && (sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best)) {
+        for (n, k) in sorted_by(|k| (g[k], 0, k)).into_iter().enumerate() {
+            let sum = self.tree.cost.add_if::<SAT>(acc, g[k]);
+            // Sorted ascending: once one child is outside the sphere, so are the rest. The
+            // first one is inside (tested above).
+            if n > 0 && (sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best)) {
                 break;
             }
             self.path[level - 1] = k as u8;
