@@ -29,7 +29,12 @@
 //! tree exactly as the search would. Without a warm start the first dive (greedy) sets it.
 //! The current limit is a constraint: a node beyond it has partial distance `+inf` and
 //! is never entered. The minimum over a last level's eight leaves is taken without
-//! ordering them.
+//! ordering them, and a node whose cheapest child is already outside the sphere (most
+//! nodes) is left before its children are ordered. The order of the children is found by
+//! branches (an insertion sort), not computed as data: the search is a chain of dependent
+//! nodes, and the next node's current is then known once the branches are predicted,
+//! where a branch-free selection (measured: 10-25 % slower) makes every node wait for
+//! the previous one's costs.
 //!
 //! **`lambda_sw = 0`.** V0 and V7 apply the same (zero) voltage, so with no switching
 //! cost the common-mode direction `(1, 1, 1)` of the leg states has no cost: the two zero
@@ -121,18 +126,31 @@ impl<const H: usize> Search<'_, '_, H> {
             }
             return;
         }
+        // The redundant zero vector as if beyond the limit: never entered. (Selected lane by
+        // lane: a store into the copy would stall the vector loads that follow.)
         let skip = if self.dedup {
             redundant_zero(state)
         } else {
             N_STATES
         };
-        for k in sorted_by(|k| (children.g[k], 0, k)) {
-            if k == skip {
-                continue;
+        let g: [f64; N_STATES] = core::array::from_fn(|j| {
+            if j == skip {
+                f64::INFINITY
+            } else {
+                children.g[j]
             }
-            let sum = self.tree.cost.add_if::<SAT>(acc, children.g[k]);
-            // Sorted ascending: once one child is outside the sphere, so are the rest.
-            if sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best) {
+        });
+        // The cheapest child first: when it is outside the sphere (the common case), so are
+        // the rest, and the node is left without ordering them.
+        let sum = self.tree.cost.add_if::<SAT>(acc, min8(&g));
+        if sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best) {
+            return;
+        }
+        for (n, k) in sorted_by(|k| (g[k], 0, k)).into_iter().enumerate() {
+            let sum = self.tree.cost.add_if::<SAT>(acc, g[k]);
+            // Sorted ascending: once one child is outside the sphere, so are the rest. The
+            // first one is inside (tested above).
+            if n > 0 && (sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best)) {
                 break;
             }
             self.path[level - 1] = k as u8;
