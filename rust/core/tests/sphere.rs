@@ -7,22 +7,8 @@ use pmsm_fcs_core::{
     Controller, ControllerConfig, Cost, Measurement, MotorParams, Outcome, Strategy,
 };
 
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-    fn state(&mut self) -> u8 {
-        (self.uniform() * 8.0) as u8
-    }
-}
+mod common;
+use common::Rng;
 
 struct Case {
     motor: MotorParams,
