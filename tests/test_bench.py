@@ -220,3 +220,29 @@ def test_simd_compare_times_every_level_of_the_dispatched_strategies(tmp_path, c
     assert cli.main(argv[:-2]) == 0
     out = capsys.readouterr().out
     assert "vector levels" in out and "full-3" in out.split("vector levels")[1]
+
+
+def test_state_minima_are_each_states_fastest_pass():
+    # Three states, warm-up 1: call i decides state (1 + i) % 3; two full passes and a
+    # partial third (ignored).
+    lat = np.array([50, 7, 30, 9, 60, 5, 1], dtype=np.uint64)
+    st = bench.state_minima(lat, warmup=1, states=3, offset=2.0)
+    assert st["passes"] == 2
+    # Per state (rotated): min(50, 9) = 9, min(7, 60) = 7, min(30, 5) = 5, less the offset.
+    assert st["max_ns"] == 7.0 and st["p50_ns"] == 5.0
+    assert st["mean_ns"] == pytest.approx((7 + 5 + 3) / 3)
+    assert bench.state_minima(lat[:5], warmup=0, states=3, offset=0.0) is None
+
+
+def test_state_minima_are_reported_when_the_states_are_passed_twice():
+    doc = bench.run_bench([bench.Spec("single", 1)], decisions=30_000, quick=True)
+    core = doc["strategies"][0]["core"]
+    st = core["state_min"]
+    assert st["passes"] == 30_000 // doc["states"]["count"] == 2
+    # The fastest pass of each state is at most its latency in any pass.
+    assert st["max_ns"] <= core["max_ns"] and st["p50_ns"] <= core["p99_ns"]
+    b = doc["strategies"][0]["budget"]
+    assert b["margin_state"] == pytest.approx(b["budget_ns"] / st["p99_9_ns"])
+    assert b["verdict_state"] == bench.verdict(b["margin_state"])
+    quick = bench.run_bench([bench.Spec("single", 1)], decisions=3000, quick=True)
+    assert quick["strategies"][0]["core"]["state_min"] is None

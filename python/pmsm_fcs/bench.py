@@ -227,6 +227,7 @@ def time_core(ctrl: Any, states: dict[str, np.ndarray], decisions: int) -> dict[
         "warmup": int(raw["warmup"]),
         **stats(raw["per_call_ns"], overhead),
         "raw": stats(raw["per_call_ns"]),
+        "state_min": state_minima(raw["per_call_ns"], int(raw["warmup"]), len(i_d), overhead),
         "batch_mean_ns": raw["batch_ns"] / n,
         "batch_chunk_mean_ns": {"min": float(chunks.min()), "max": float(chunks.max())},
         "clock_overhead_ns": overhead,
@@ -244,6 +245,27 @@ def time_core(ctrl: Any, states: dict[str, np.ndarray], decisions: int) -> dict[
             "budget_hits": int(raw["budget_hits"]),
         },
     }
+
+
+def state_minima(per_call_ns: np.ndarray, warmup: int, states: int,
+                 offset: float) -> Optional[dict[str, Any]]:  # fmt: skip
+    """The latency of each recorded state at its fastest over the passes the timed calls
+    made through the states, and the statistics of these minima over the states (``None``
+    with fewer than two passes).
+
+    The calls cycle through the states with one index from the warm-up on, and a state's
+    work is the same in every pass (sphere decoding's warm start included: the previous
+    decision is the same), so what differs between passes is the machine: preemption and
+    interrupts, which a dedicated core would not have. The p99.9 of these minima is the
+    searches' own tail; the plain p99.9 keeps the machine's in it.
+    """
+    passes = len(per_call_ns) // states
+    if passes < 2:
+        return None
+    # Call i decides state (warmup + i) % states: column j of the reshaped latencies is
+    # one state (rotated by warmup % states, which the statistics do not see).
+    minima = np.asarray(per_call_ns[: passes * states]).reshape(passes, states).min(axis=0)
+    return {"passes": passes, **stats(minima, offset)}
 
 
 def python_clock_overhead() -> float:
@@ -340,8 +362,20 @@ def measure(spec: Spec, states: dict[str, np.ndarray], args: list[tuple], budget
             "margin": margin,
             "verdict": verdict(margin),
             "max_exceeds_budget": core["max_ns"] > budget_ns,
+            # The same against the states' own tail (``core.state_min``), when measured.
+            "margin_state": _margin(budget_ns, core["state_min"]),
+            "verdict_state": (
+                verdict(_margin(budget_ns, core["state_min"])) if core["state_min"] else None
+            ),  # fmt: skip
         },
     }
+
+
+def _margin(budget_ns: float, st: Optional[dict[str, Any]]) -> Optional[float]:
+    """``budget / p99.9`` of the state minima, or None when they were not measured."""
+    if not st:
+        return None
+    return budget_ns / st["p99_9_ns"] if st["p99_9_ns"] > 0 else float("inf")
 
 
 # -- the header -------------------------------------------------------------------------
@@ -503,16 +537,20 @@ def format_table(doc: dict[str, Any]) -> str:
         f"in-core, timed inside Rust [ns] ({s['decisions']:,} decisions each; evaluations "
         "per level when fixed, else mean / p99.9 / max of the total; budget: sphere "
         "decisions stopped at the node budget)",
+        "(st p99.9: the p99.9 over the states of each state's fastest pass, without the "
+        "machine's interruptions; '-' with fewer than two passes)",
         f"{'strategy':<13}{'evaluations':>24}{'batch':>9}{'mean':>9}{'p50':>9}{'p99':>9}"
-        f"{'p99.9':>9}{'max':>11}{'budget':>8}",
+        f"{'p99.9':>9}{'max':>11}{'st p99.9':>10}{'budget':>8}",
     ]
     for r in rows:
         c = r["core"]
+        st_min = c.get("state_min")
         lines.append(
             f"{r['name']:<13}{_counts(c['evaluations']):>24}{_n(c['batch_mean_ns']):>9}"
             f"{_n(c['mean_ns']):>9}"
             f"{_n(c['p50_ns']):>9}{_n(c['p99_ns']):>9}{_n(c['p99_9_ns']):>9}"
             f"{_n(c['max_ns']):>11}"
+            f"{(_n(st_min['p99_9_ns']) if st_min else '-'):>10}"
             + (f"{c['evaluations']['budget_hits']:>8,}" if r["strategy"] == "sphere" else "")
         )
     null = doc["null_call"]
@@ -534,13 +572,16 @@ def format_table(doc: dict[str, Any]) -> str:
         )
     lines += [
         "",
-        f"budget {s['budget_us']:g} us: margin = budget / in-core p99.9 ({s['verdict']})",
-        f"{'strategy':<13}{'margin':>9}  verdict",
+        f"budget {s['budget_us']:g} us: margin = budget / in-core p99.9 ({s['verdict']}); "
+        "st: the same against st p99.9",
+        f"{'strategy':<13}{'margin':>9}  {'verdict':<10}{'st margin':>10}  st verdict",
     ]
     for r in rows:
         b = r["budget"]
         note = "  (max above the budget: preemption)" if b["max_exceeds_budget"] else ""
-        lines.append(f"{r['name']:<13}{b['margin']:>9,.1f}  {b['verdict']}{note}")
+        st_m = b.get("margin_state")
+        st = f"{st_m:>10,.1f}  {b['verdict_state']}" if st_m is not None else f"{'-':>10}  -"
+        lines.append(f"{r['name']:<13}{b['margin']:>9,.1f}  {b['verdict']:<10}{st}{note}")
     return "\n".join(lines)
 
 
