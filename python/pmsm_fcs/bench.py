@@ -581,7 +581,9 @@ def main(args: Any) -> int:
         if getattr(args, "capi", False):
             from . import bench_capi
 
-            doc["capi"] = bench_capi.run(specs, doc["settings"]["decisions"], say)
+            doc["capi"] = bench_capi.run(
+                specs, doc["settings"]["decisions"], say, doc["strategies"]
+            )
     except ParameterError as exc:
         print(f"pmsm-fcs bench: error: {exc}", file=sys.stderr)
         return 2
