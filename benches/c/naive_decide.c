@@ -166,9 +166,11 @@ static int best_of(const Naive *c, const double g[N_STATES], int parent, int ski
     return best;
 }
 
-/* The eight children of a node at horizon step `level` (1-based): predictions and costs. */
-static void expand(const Step *st, double i_d, double i_q, int level, double id_out[N_STATES],
-                   double iq_out[N_STATES], double g[N_STATES]) {
+/* The eight children of a node at horizon step `level` (1-based): predictions and costs.
+ * `inline`: without it GCC 12 at -O3 stops inlining it once the full enumeration calls it
+ * at every level, and single and IM slow down by a quarter to a half (measured). */
+static inline void expand(const Step *st, double i_d, double i_q, int level,
+                          double id_out[N_STATES], double iq_out[N_STATES], double g[N_STATES]) {
     for (int j = 0; j < N_STATES; j++) {
         predict(st->c, st->w_e, i_d, i_q, j, st->cos_n[level - 1], st->sin_n[level - 1],
                 &id_out[j], &iq_out[j]);
@@ -177,57 +179,48 @@ static void expand(const Step *st, double i_d, double i_q, int level, double id_
     st->evaluations[level - 1] += N_STATES;
 }
 
-/* The cost of one more step: the child `j` of the node (i_d, i_q) at horizon step `level`
- * (1-based), its prediction in (*i_d_next, *i_q_next). */
-static double step_cost(const Step *st, double i_d, double i_q, int j, int level,
-                        double *i_d_next, double *i_q_next) {
-    predict(st->c, st->w_e, i_d, i_q, j, st->cos_n[level - 1], st->sin_n[level - 1], i_d_next,
-            i_q_next);
-    return cost_l1(st, *i_d_next, *i_q_next);
-}
-
 /* Full enumeration (eq. 12): for each level-1 candidate a, the smallest sum over all its
- * continuations, one nested loop per horizon step, the sums formed from level 1 onward
- * ((g1 + g2) + g3) + g4. */
+ * continuations, one nested loop per horizon step (each node's eight children expanded
+ * at once, then visited), the sums formed from level 1 onward ((g1 + g2) + g3) + g4. */
 static void full_values(const Step *st, const double id1[N_STATES], const double iq1[N_STATES],
                         const double g1[N_STATES], double value[N_STATES]) {
     int horizon = st->c->horizon;
     for (int a = 0; a < N_STATES; a++) {
+        double id2[N_STATES], iq2[N_STATES], g2[N_STATES];
         double best = INFINITY;
         if (horizon == 1) {
             value[a] = g1[a];
             continue;
         }
+        expand(st, id1[a], iq1[a], 2, id2, iq2, g2);
         for (int b = 0; b < N_STATES; b++) {
-            double i2_d, i2_q, g2 = step_cost(st, id1[a], iq1[a], b, 2, &i2_d, &i2_q);
+            double id3[N_STATES], iq3[N_STATES], g3[N_STATES];
             if (horizon == 2) {
-                double total = g1[a] + g2;
+                double total = g1[a] + g2[b];
                 if (total < best) {
                     best = total;
                 }
                 continue;
             }
+            expand(st, id2[b], iq2[b], 3, id3, iq3, g3);
             for (int c = 0; c < N_STATES; c++) {
-                double i3_d, i3_q, g3 = step_cost(st, i2_d, i2_q, c, 3, &i3_d, &i3_q);
+                double id4[N_STATES], iq4[N_STATES], g4[N_STATES];
                 if (horizon == 3) {
-                    double total = (g1[a] + g2) + g3;
+                    double total = (g1[a] + g2[b]) + g3[c];
                     if (total < best) {
                         best = total;
                     }
                     continue;
                 }
+                expand(st, id3[c], iq3[c], 4, id4, iq4, g4);
                 for (int e = 0; e < N_STATES; e++) {
-                    double i4_d, i4_q, g4 = step_cost(st, i3_d, i3_q, e, 4, &i4_d, &i4_q);
-                    double total = ((g1[a] + g2) + g3) + g4;
+                    double total = ((g1[a] + g2[b]) + g3[c]) + g4[e];
                     if (total < best) {
                         best = total;
                     }
                 }
-                st->evaluations[3] += N_STATES;
             }
-            st->evaluations[2] += N_STATES;
         }
-        st->evaluations[1] += N_STATES;
         value[a] = best;
     }
 }
