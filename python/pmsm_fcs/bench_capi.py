@@ -24,7 +24,20 @@ core never fuses), and for every strategy it implements reports its batch mean (
 of :data:`NAIVE_REPEATS` batches of the same number of decisions as the in-core batch, over
 the same states in the same order), the ratio in-core / naive of the batch means (below 1:
 the core is faster) and the agreement of its decisions with the core's
-(``Controller.decide_batch``) on every recorded state (:func:`run_naive`).
+(``Controller.decide_batch``) on every recorded state (:func:`run_naive`). The in-core
+module is a portable build (SSE2), so ``portable`` is the like-for-like baseline and
+``native`` the one a C compiler gets from this CPU's instruction set.
+
+In the JSON document this is ``capi.naive_c``: ``source``, ``compilers`` (build -> command),
+``repeats``, ``batch`` (what the numbers are) and ``strategies``, one entry per spec in the
+bench's order: ``name``, ``implemented`` (false, and nothing else, for bnb, sphere, l2 and
+horizons it lacks), ``builds`` (``native``, ``portable``: ``decisions``, ``warmup``,
+``repeats``, ``batch_means_ns`` (each batch), ``batch_mean_ns`` (their minimum),
+``batch_mean_median_ns``, ``evaluations_per_level_mean``, ``limited``, ``fault``,
+``agreement``), ``agreement`` (the native build's: ``rows``, ``same_state``, ``fraction``,
+``mismatched_rows`` (the first few), ``cost_finite_differs``, ``cost_max_abs_diff``,
+``cost_max_rel_diff``), ``core_batch_mean_ns`` (this run's in-core batch mean) and
+``core_over_naive`` (build -> in-core / naive batch mean).
 """
 
 from __future__ import annotations
