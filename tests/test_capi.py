@@ -471,8 +471,11 @@ def test_bench_reports_the_c_call_beside_the_python_call(tmp_path, capsys):
     assert rows[2]["evaluations_total_mean"] > 8
     table = capsys.readouterr().out
     assert "one call from C through the C API" in table
-    section = table.split("through the C API")[1].splitlines()
-    assert [line.split()[0] for line in section
+    # The C API's rows, up to the naive C baseline's section (tests/test_naive_c.py).
+    section, naive = table.split("through the C API")[1].split("naive C baseline")
+    assert [line.split()[0] for line in section.splitlines()
+            if line.startswith(("single", "im-", "bnb-", "sphere-"))] == names  # fmt: skip
+    assert [line.split()[0] for line in naive.splitlines()
             if line.startswith(("single", "im-", "bnb-", "sphere-"))] == names  # fmt: skip
 
 
