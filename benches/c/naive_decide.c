@@ -31,9 +31,11 @@
  * other way; the bench counts every disagreement):
  * - sin and cos are the platform's (libm), one pair for theta_e(k) and one per horizon step
  *   at theta_e(k) + n w_e Ts; the core has its own fdlibm-derived sin_cos and reaches the
- *   steps by successive rotations (the same angles, other roundings);
- * - eq. 4-5 are written as the spec writes them, G u_d with u_d = u_a c + u_b s (the core
- *   folds G into the state voltages and adds the free response last);
+ *   steps by successive rotations (the same angles, other roundings; the sum rounds at the
+ *   ulp of theta_e, so for a huge |theta_e| the angles move apart by as much);
+ * - eq. 4-5 are written as the spec writes them, left to right, G u_d with
+ *   u_d = u_a c + u_b s (the core folds G into the state voltages, (G u_a) c + (G u_b) s,
+ *   and adds that to the free response, whose q axis subtracts psi_f H w_e first);
  * - no saturation of overflowing feasible costs (spec §4: only for references near the
  *   largest double), and the limit fallback's norms are not rescaled (only subnormal or
  *   huge currents need that).
