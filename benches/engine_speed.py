@@ -1,19 +1,19 @@
-"""Closed-loop speed: the Python loop (pmsm_fcs.simulation) against the Rust loop (engine).
+"""Closed-loop speed: periods of control simulated per second of wall time.
 
-Periods of control simulated per second of wall time, per strategy, measured side by side in
-one run (medians of ``--reps`` repetitions):
+There is one closed loop (``rust/sim``); this measures it through the package's entry
+points, per strategy, side by side in one run (medians of ``--reps`` repetitions):
 
-- one drive: ``simulation.run`` vs ``engine.run_rust``;
-- a batch of ``--batch`` drives (default 1024): ``simulation.run_batch`` vs
-  ``engine.run_rust_batch`` (drive-periods per second), and, to show where the time goes,
-  the Rust call alone (``_core.simulate_closed_loop`` on arrays prepared beforehand,
-  without building Results).
+- one drive, ``simulation.run``: a short run (0.1 s of drive time, 3,333 periods) and a
+  long one (1 s), end to end from ``SimConfig`` to ``Results``: the difference is the
+  per-call cost (configuration, tuning, building the results);
+- a batch of ``--batch`` drives (default 1024, threads = CPUs): ``simulation.run_batch``
+  end to end (drive-periods per second), and the Rust call alone
+  (``_core.simulate_closed_loop`` on arrays prepared beforehand, without building Results).
 
-Every figure is end to end from ``SimConfig`` to ``Results`` unless named "core". The
-workload: the paper's motor at 1000 rpm (flying start), PI speed loop, a 2 N m load step
-half-way, 30 us. Targets: one drive >= 150,000 periods/s, batch of 1024 >=
-5,000,000 drive-periods/s on 2 cores. The machine's load average is printed, because other
-processes on the same cores lower every figure.
+The workload: the paper's motor at 1000 rpm (flying start), PI speed loop, a 2 N m load step
+half-way, 30 us. Targets: one drive >= 150,000 periods/s, batch of 1024 >= 5,000,000
+drive-periods/s on 2 cores. The machine's load average is printed, because other processes
+on the same cores lower every figure.
 
 Run: ``python benches/engine_speed.py [--quick] [--reps 3] [--json FILE]``.
 """
@@ -33,7 +33,6 @@ import numpy as np
 
 import pmsm_fcs as pf
 from pmsm_fcs import _core
-from pmsm_fcs.engine import run_rust, run_rust_batch
 from pmsm_fcs.simulation import SimConfig, Steps, rpm_to_rad_s, run, run_batch, sample_profile
 
 STRATEGIES = (("single", 1), ("im", 2), ("full", 2))
@@ -85,21 +84,19 @@ def core_batch_call(configs: list[SimConfig]) -> Callable[[], Any]:
 
 
 def measure(args: argparse.Namespace) -> list[dict[str, Any]]:
-    k_py, k_rs = (600, 6000) if args.quick else (3333, 33333)
-    k_py_batch, k_rs_batch = (30, 300) if args.quick else (200, 3333)
+    k_short, k_long = (600, 6000) if args.quick else (3333, 33333)
+    k_batch = 300 if args.quick else 3333
     b = args.batch
     rows = []
     for strategy, horizon in STRATEGIES:
-        one_py, one_rs = workload(strategy, horizon, k_py), workload(strategy, horizon, k_rs)
-        batch_py = [workload(strategy, horizon, k_py_batch)] * b
-        batch_rs = [workload(strategy, horizon, k_rs_batch)] * b
+        short, long = workload(strategy, horizon, k_short), workload(strategy, horizon, k_long)
+        batch = [workload(strategy, horizon, k_batch)] * b
         row = {
             "strategy": f"{strategy}-{horizon}",
-            "one_python": median_rate(partial(run, one_py), k_py, args.reps),
-            "one_rust": median_rate(partial(run_rust, one_rs), k_rs, args.reps),
-            "batch_python": median_rate(partial(run_batch, batch_py), b * k_py_batch, args.reps),
-            "batch_rust": median_rate(partial(run_rust_batch, batch_rs), b * k_rs_batch, args.reps),
-            "batch_rust_core": median_rate(core_batch_call(batch_rs), b * k_rs_batch, args.reps),
+            "one_short": median_rate(partial(run, short), k_short, args.reps),
+            "one_long": median_rate(partial(run, long), k_long, args.reps),
+            "batch": median_rate(partial(run_batch, batch), b * k_batch, args.reps),
+            "batch_core": median_rate(core_batch_call(batch), b * k_batch, args.reps),
         }
         rows.append(row)
         print(f"  measured {row['strategy']}", flush=True)
@@ -110,24 +107,23 @@ def report(rows: list[dict[str, Any]], args: argparse.Namespace) -> str:
     load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
     lines = [
         f"pmsm-fcs {pf.__version__}, {platform.processor() or platform.machine()}, "
-        f"{os.cpu_count()} CPUs, load average {load[0]:.2f} (1 min) before the run",
+        f"{os.cpu_count()} CPUs, load average {load[0]:.2f} (1 min) before the run; "
+        f"vector level {pf.simd_level()}",
         f"medians of {args.reps} repetitions; batch of {args.batch} drives, threads = CPUs",
         "",
-        "strategy | one drive, periods/s              | batch, drive-periods/s",
-        "         | python     rust        ratio      | python     rust        ratio  rust core",
+        "strategy | one drive, periods/s      | batch, drive-periods/s",
+        "         | short run    long run     | end to end   core call",
     ]
     for r in rows:
         lines.append(
-            f"{r['strategy']:8} | {r['one_python']:>9,.0f}  {r['one_rust']:>10,.0f}  "
-            f"{r['one_rust'] / r['one_python']:>6.1f}x    | {r['batch_python']:>9,.0f}  "
-            f"{r['batch_rust']:>10,.0f}  {r['batch_rust'] / r['batch_python']:>6.1f}x "
-            f"{r['batch_rust_core']:>10,.0f}"
+            f"{r['strategy']:8} | {r['one_short']:>10,.0f}  {r['one_long']:>11,.0f}  | "
+            f"{r['batch']:>10,.0f}  {r['batch_core']:>10,.0f}"
         )
-    worst_one = min(r["one_rust"] for r in rows)
-    worst_batch = min(r["batch_rust"] for r in rows)
+    worst_one = min(min(r["one_short"], r["one_long"]) for r in rows)
+    worst_batch = min(r["batch"] for r in rows)
     lines += [
         "",
-        f"target one drive >= {TARGET_ONE:,}/s: slowest strategy {worst_one:,.0f}/s "
+        f"target one drive >= {TARGET_ONE:,}/s: slowest {worst_one:,.0f}/s "
         f"({'met' if worst_one >= TARGET_ONE else 'NOT met'})",
         f"target batch >= {TARGET_BATCH:,}/s: slowest strategy {worst_batch:,.0f}/s end to end "
         f"({'met' if worst_batch >= TARGET_BATCH else 'NOT met'})",
