@@ -198,12 +198,12 @@ def test_simd_compare_times_every_level_of_the_dispatched_strategies(tmp_path, c
     before = pf.simd_level()
     path = tmp_path / "b.json"
     argv = ["bench", "--quick", "--decisions", "2000", "--strategies", "single", "full-3",
-            "im-2", "im-3", "bnb-3", "--simd-compare", "--json", str(path)]  # fmt: skip
+            "im-3", "bnb-3", "sphere-4-l2", "--simd-compare", "--json", str(path)]  # fmt: skip
     assert cli.main(argv) == 0
     sec = json.loads(path.read_text())["simd"]
     assert sec["levels"] == list(pf.simd_levels()) and sec["active"] == before
-    # IM-3 and bnb are compiled once: only single, full and IM-2 are timed per level.
-    assert [r["name"] for r in sec["strategies"]] == ["single", "full-3", "im-2"]
+    # bnb and sphere are compiled once: only single, full and IM are timed per level.
+    assert [r["name"] for r in sec["strategies"]] == ["single", "full-3", "im-3"]
     for r in sec["strategies"]:
         spec = bench.parse_spec(r["name"])
         own = pf.Controller(pf.MotorParams.paper(), strategy=spec.strategy,

@@ -1,4 +1,4 @@
-"""The vector-instruction levels of single, full and IM-2 (``pf.simd_levels``).
+"""The vector-instruction levels of single, full and IM (``pf.simd_levels``).
 
 Every level this CPU has must decide exactly as the plain-Python reference (bit for bit,
 as ``test_hypothesis_controller`` checks the default level), and a batch must come out the
@@ -21,8 +21,11 @@ import pmsm_fcs as pf
 
 LEVELS = pf.simd_levels()
 # The searches compiled per vector level (Controller.simd_levels).
-ENUMERATIONS = [("single", 1), ("full", 1), ("full", 2), ("full", 3), ("full", 4), ("im", 2)]
-EXAMPLES = {("full", 4): 20, ("full", 3): 60}
+ENUMERATIONS = [
+    ("single", 1), ("full", 1), ("full", 2), ("full", 3), ("full", 4), ("im", 2), ("im", 3),
+    ("im", 4),
+]  # fmt: skip
+EXAMPLES = {("full", 4): 20, ("full", 3): 60, ("im", 4): 100}
 
 
 @pytest.fixture
@@ -119,11 +122,11 @@ def test_each_controller_names_the_levels_its_search_runs_at():
         return pf.Controller(motor, strategy=strategy, horizon=horizon, **kw).simd_levels
 
     # Compiled once: the baseline only.
-    for strategy, horizon in [("im", 3), ("im", 4), ("bnb", 3), ("sphere", 5)]:
+    for strategy, horizon in [("bnb", 3), ("bnb", 6), ("sphere", 5)]:
         assert levels(strategy, horizon) == ["baseline"]
     # AVX-512 only where it measured faster (full-3); the others stop at AVX2.
     assert levels("full", 3) == LEVELS
-    for strategy, horizon in [("single", 1), ("full", 2), ("full", 4), ("im", 2)]:
+    for strategy, horizon in [("single", 1), ("full", 2), ("full", 4), ("im", 2), ("im", 4)]:
         assert levels(strategy, horizon) == LEVELS[:2]
     start = pf.simd_level()
     try:

@@ -420,7 +420,7 @@ def header() -> dict[str, Any]:
         "build_profile": build["profile"],
         "target_arch": build["target_arch"],
         "target_features": list(build["target_features"]),
-        # The vector level of single, full and IM-2 (chosen at run time; each search goes up
+        # The vector level of single, full and IM (chosen at run time; each search goes up
         # to its own widest, Controller.simd_levels).
         "simd_level": _core.simd_level(),
         "simd_levels": list(_core.simd_levels()),
@@ -443,7 +443,7 @@ def run_bench(
     simd_compare: bool = False,
 ) -> dict[str, Any]:
     """Measure every strategy in ``specs``; the document that ``--json`` writes.
-    ``simd_compare``: also time single, full-N and IM-2 at every vector level
+    ``simd_compare``: also time single, full-N and IM-N at every vector level
     (:mod:`pmsm_fcs.bench_simd`, the document's ``simd`` key)."""
     if not (isinstance(budget_us, (int, float)) and budget_us > 0 and budget_us < 1e12):
         raise ParameterError(f"budget_us = {budget_us!r} is not allowed: expected a number > 0")
@@ -527,7 +527,7 @@ def format_table(doc: dict[str, Any]) -> str:
     lines = [
         f"pmsm-fcs {h['version']} ({commit}), {h['build_profile']} build [{feats}], "
         f"{h['cpu']}, {h['cores']} cores, Python {h['python']}",
-        f"vector level of single, full-N and im-2: up to {h['simd_level']} (this CPU: "
+        f"vector level of single, full-N and im-N: up to {h['simd_level']} (this CPU: "
         f"{', '.join(h['simd_levels'])})",
         f"states: {st['count']:,} measurements from one closed-loop run ({st['scenario']}); "
         f"{100 * st['saturated_fraction']:.0f}% with i_q* at the limit",
@@ -613,13 +613,13 @@ def register(subparsers: Any) -> None:
                    help="also write the results as JSON ('-' for stdout, no table)")  # fmt: skip
     p.add_argument("--quick", action="store_true", help="fewer decisions: ends in seconds")
     p.add_argument("--simd", choices=["auto", *_core.simd_levels()], default="auto",
-                   help="vector instructions of single, full-N and im-2 for this run "
+                   help="vector instructions of single, full-N and im-N for this run "
                    "(default auto: the widest this CPU has; the same results at every "
                    "level)")  # fmt: skip
     p.add_argument(
         "--simd-compare",
         action="store_true",
-        help="also time single, full-N and im-2 at every vector level, interleaved",
+        help="also time single, full-N and im-N at every vector level, interleaved",
     )
     p.add_argument("--capi", action="store_true",
                    help="also time each decision through the C API (needs a source checkout, "

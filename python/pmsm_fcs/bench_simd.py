@@ -1,6 +1,6 @@
 """The vector-instruction levels side by side, for ``pmsm-fcs bench --simd-compare``.
 
-Single step, full enumeration and IM-2 are compiled once per level (``pf.simd_levels()``:
+Single step, full enumeration and IM are compiled once per level (``pf.simd_levels()``:
 ``baseline`` = SSE2 on x86-64, ``avx2``, ``avx512``; each search up to the widest that
 measured faster for it, ``Controller.simd_levels``) and the widest the CPU has is used
 (``rust/core/src/simd.rs``); the decisions are the same numbers at every level, only the
@@ -88,7 +88,7 @@ def format_section(doc: dict[str, Any]) -> str:
     sec = doc["simd"]
     if not sec["strategies"]:
         return ("\n\nvector levels: none of these strategies is compiled per level "
-                "(single, full-N, im-2 are)")  # fmt: skip
+                "(single, full-N, im-N are)")  # fmt: skip
     levels = sec["levels"]
     lines = [
         "",

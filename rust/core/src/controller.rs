@@ -131,17 +131,17 @@ impl Controller {
     }
 
     /// The widest vector level this configuration's search is compiled for (`None`: the
-    /// search is compiled once, at the baseline). Single step, full enumeration and IM-2
-    /// gain from wider vectors (`crate::simd`); IM-3 and -4 measured no faster, and the
-    /// recursive searches (bnb, sphere) cannot be compiled per level this way. AVX-512
-    /// only for full-3, whose leaf pass holds eight nodes per register; for the other
-    /// trees it measured slower than AVX2 on this project's machine (`pmsm-fcs bench
-    /// --simd-compare`, batch means: single 55 against 39 ns, full-2 93 against 85,
-    /// full-4 2,613 against 2,075; full-3 208 against 385).
+    /// search is compiled once, at the baseline). Single step, full enumeration and IM
+    /// gain from wider vectors (`crate::simd`); the recursive searches (bnb, sphere)
+    /// cannot be compiled per level this way. AVX-512 only for full-3, whose leaf pass
+    /// holds eight nodes per register; for the other trees it measured slower than AVX2 on
+    /// this project's machine (`pmsm-fcs bench --simd-compare`, batch means: single 55
+    /// against 39 ns, full-2 93 against 85, full-4 2,613 against 2,075, IM-3 183 against
+    /// 151, IM-4 341 against 267; full-3 208 against 385).
     fn vector_widest(&self) -> Option<simd::Level> {
         match (self.config.strategy, self.config.horizon) {
             (Strategy::Full, 3) => Some(simd::Level::Avx512),
-            (Strategy::Single, _) | (Strategy::Full, 1..=4) | (Strategy::Im, 2) => {
+            (Strategy::Single, _) | (Strategy::Full, 1..=4) | (Strategy::Im, 2..=4) => {
                 Some(simd::Level::Avx2)
             }
             _ => None,
@@ -255,7 +255,7 @@ impl Controller {
         }
         let (tree, i1) = self.tree::<H>(m, applied);
         match self.config.strategy {
-            // Single, full and IM-2 do not reach here (compiled per level above); kept out
+            // Single, full and IM do not reach here (compiled per level above); kept out
             // of line: inlined, their trees would bloat this function.
             Strategy::Single => decide_single(&tree, i1, applied),
             Strategy::Full => decide_full(&tree, i1, applied),
@@ -281,7 +281,8 @@ impl<const H: usize> Kernel for Enumeration<'_, '_, H> {
     #[inline(always)]
     fn run<const L: usize>(self) -> Decision {
         let (tree, i1) = self.ctrl.tree::<H>(self.m, self.applied);
-        // IM-2 inlined (see search::decide_im_inline).
+        // IM inlined: only inlined code is compiled for the level (crate::simd::Kernel);
+        // so compiled at AVX2, IM-3 and -4 beat the baseline's out-of-line search.
         if self.ctrl.config.strategy == Strategy::Im {
             decide_im_inline(&tree, i1, self.applied, self.ctrl.config.im_cost)
         } else if self.ctrl.config.strategy == Strategy::Single {

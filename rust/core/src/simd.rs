@@ -1,5 +1,5 @@
 //! Runtime choice of the vector instructions for single step, full N-step enumeration and
-//! IM-2, in the one portable build.
+//! the IM search, in the one portable build.
 //!
 //! The portable build targets baseline x86-64 (SSE2: two doubles per register, two-operand
 //! instructions). These searches are wide, independent lane-by-lane arithmetic, and on

@@ -82,6 +82,8 @@ fn every_available_level_decides_as_the_baseline() {
         (Strategy::Full, 4, ImCost::Terminal),
         (Strategy::Im, 2, ImCost::Terminal),
         (Strategy::Im, 2, ImCost::Accumulated),
+        (Strategy::Im, 3, ImCost::Terminal),
+        (Strategy::Im, 4, ImCost::Accumulated),
     ];
     for (strategy, horizon, im_cost) in searches {
         for cost in [Cost::L1, Cost::L2] {
@@ -124,7 +126,7 @@ fn every_available_level_decides_as_the_baseline() {
             }
         }
     }
-    assert!(compared >= 6 * 2 * 2 * 2 * states.len());
+    assert!(compared >= 8 * 2 * 2 * 2 * states.len());
     // A cap above what the CPU has leaves what it has.
     simd::set_cap(Level::Avx512);
     assert_eq!(simd::active(), available);

@@ -1,4 +1,4 @@
-//! Which vector instructions single step, full enumeration and IM-2 use (`pmsm_fcs_core::simd`): read and cap
+//! Which vector instructions single step, full enumeration and IM use (`pmsm_fcs_core::simd`): read and cap
 //! the process-wide level. Results never depend on it, only speed does.
 
 use crate::args;
@@ -16,7 +16,7 @@ pub fn simd_levels() -> Vec<&'static str> {
         .collect()
 }
 
-/// The widest level that single step, full enumeration and IM-2 may use now (each up to
+/// The widest level that single step, full enumeration and IM may use now (each up to
 /// its own widest: ``Controller.simd_levels``).
 #[pyfunction]
 pub fn simd_level() -> &'static str {
