@@ -345,7 +345,9 @@ def measure(spec: Spec, states: dict[str, np.ndarray], args: list[tuple], budget
     )
     ref = time_calls(ref_ctrl.decide, args, reference_calls, py_overhead, reference_seconds,
                      batch=False)  # fmt: skip
-    margin = budget_ns / core["p99_9_ns"] if core["p99_9_ns"] > 0 else float("inf")
+    margin = _margin(budget_ns, core["p99_9_ns"])
+    st = core["state_min"]
+    margin_state = _margin(budget_ns, st["p99_9_ns"]) if st else None
     return {
         "name": spec.name,
         "strategy": spec.strategy,
@@ -364,19 +366,15 @@ def measure(spec: Spec, states: dict[str, np.ndarray], args: list[tuple], budget
             "verdict": verdict(margin),
             "max_exceeds_budget": core["max_ns"] > budget_ns,
             # The same against the states' own tail (``core.state_min``), when measured.
-            "margin_state": _margin(budget_ns, core["state_min"]),
-            "verdict_state": (
-                verdict(_margin(budget_ns, core["state_min"])) if core["state_min"] else None
-            ),  # fmt: skip
+            "margin_state": margin_state,
+            "verdict_state": verdict(margin_state) if margin_state is not None else None,
         },
     }
 
 
-def _margin(budget_ns: float, st: Optional[dict[str, Any]]) -> Optional[float]:
-    """``budget / p99.9`` of the state minima, or None when they were not measured."""
-    if not st:
-        return None
-    return budget_ns / st["p99_9_ns"] if st["p99_9_ns"] > 0 else float("inf")
+def _margin(budget_ns: float, p99_9_ns: float) -> float:
+    """``budget / p99.9`` (infinite for a p99.9 of 0)."""
+    return budget_ns / p99_9_ns if p99_9_ns > 0 else float("inf")
 
 
 # -- the header -------------------------------------------------------------------------

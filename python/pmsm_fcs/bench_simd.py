@@ -19,6 +19,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from . import _core
+from .bench import STATE_FIELDS
 
 #: Interleaved rounds per strategy.
 ROUNDS = 5
@@ -26,7 +27,7 @@ ROUNDS = 5
 
 def batch_mean_ns(ctrl: Any, states: dict[str, np.ndarray], decisions: int) -> float:
     """The in-core batch mean [ns] of ``decisions`` decisions of ``ctrl`` (after a warm-up)."""
-    cols = [states[k] for k in ("i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref", "applied")]
+    cols = [states[k] for k in STATE_FIELDS]
     raw = _core._time_decisions(ctrl, *cols, decisions, max(1_000, decisions // 10))
     return float(raw["batch_ns"]) / int(raw["decisions"])
 

@@ -49,6 +49,11 @@ impl Level {
         }
     }
 
+    /// The levels from the baseline up to `top`, in increasing order.
+    pub fn up_to(top: Level) -> impl Iterator<Item = Level> {
+        Level::ALL.into_iter().filter(move |&l| l <= top)
+    }
+
     /// The level named `name` ([`Level::name`]).
     pub fn from_name(name: &str) -> Option<Level> {
         Level::ALL.into_iter().find(|l| l.name() == name)

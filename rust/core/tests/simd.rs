@@ -106,7 +106,7 @@ fn every_available_level_decides_as_the_baseline() {
                     // test builds).
                     let states = &states[..if horizon == 4 { 300 } else { states.len() }];
                     let baseline = decide_all(&ctrl, states);
-                    for level in Level::ALL.into_iter().filter(|&l| l <= available) {
+                    for level in Level::up_to(available) {
                         simd::set_cap(level);
                         assert_eq!(simd::active(), level, "the cap selects the level");
                         let got = decide_all(&ctrl, states);

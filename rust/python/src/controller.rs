@@ -475,11 +475,7 @@ impl Controller {
     #[getter]
     fn simd_levels(&self) -> Vec<&'static str> {
         let top = core_::simd::available().min(self.inner.simd_widest());
-        core_::simd::Level::ALL
-            .into_iter()
-            .filter(|&l| l <= top)
-            .map(|l| l.name())
-            .collect()
+        core_::simd::Level::up_to(top).map(|l| l.name()).collect()
     }
 
     fn __repr__(&self) -> String {

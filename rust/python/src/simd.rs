@@ -9,11 +9,7 @@ use pyo3::prelude::*;
 /// The levels this CPU runs, in increasing order of width (``"baseline"`` first).
 #[pyfunction]
 pub fn simd_levels() -> Vec<&'static str> {
-    Level::ALL
-        .into_iter()
-        .filter(|&l| l <= simd::available())
-        .map(Level::name)
-        .collect()
+    Level::up_to(simd::available()).map(Level::name).collect()
 }
 
 /// The widest level that single step, full enumeration and IM may use now (each up to
