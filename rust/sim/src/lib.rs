@@ -23,6 +23,7 @@ mod plant;
 mod rk4;
 mod sensors;
 mod speed_loop;
+mod state;
 pub mod transforms;
 
 pub use batch::{simulate_batch, BatchRun, LANES};

@@ -28,17 +28,7 @@ use crate::transforms::Rotation;
 use core::f64::consts::TAU;
 use pmsm_fcs_core::{Error, MotorParams};
 
-/// The plant's state at a sample instant.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PlantState {
-    /// dq currents [A].
-    pub i_d: f64,
-    pub i_q: f64,
-    /// Mechanical speed [rad/s].
-    pub w_m: f64,
-    /// Electrical angle [rad].
-    pub theta_e: f64,
-}
+pub use crate::state::PlantState;
 
 /// RK4 steps per period of the free-speed plant unless configured otherwise: at most
 /// 5.4e-8 A of current error at ts = 50 us against the 1e-6 A required (measured against

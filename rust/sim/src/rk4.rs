@@ -10,7 +10,7 @@
 //! RK4 step of one drive is a long serial chain), and each lane still sees exactly the
 //! operations of a lone drive.
 
-use crate::plant::PlantState;
+use crate::state::PlantState;
 use pmsm_fcs_core::MotorParams;
 
 /// Constants of the right-hand side per lane, premultiplied once.
