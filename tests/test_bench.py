@@ -246,3 +246,28 @@ def test_state_minima_are_reported_when_the_states_are_passed_twice():
     assert b["verdict_state"] == bench.verdict(b["margin_state"])
     quick = bench.run_bench([bench.Spec("single", 1)], decisions=3000, quick=True)
     assert quick["strategies"][0]["core"]["state_min"] is None
+
+
+def test_a_family_of_its_own_adds_its_rows_through_the_table(monkeypatch):
+    # The extension point for new strategy families (bench.families): an entry in FAMILIES
+    # chooses the controllers and adds the family's own keys to its rows; a family without
+    # a pure-Python reference reports none, and the tables show "-" for it.
+    seen = []
+
+    def extra(spec, ctrl, states):
+        seen.append((spec.name, len(states["i_d"])))
+        return {"own": {"decisions_seen": len(states["i_d"]), "horizon": ctrl.horizon}}
+
+    own = bench.Family(controller=bench.FCS.controller, reference=None, extras=(extra,))
+    monkeypatch.setitem(bench.FAMILIES, "im", own)
+    doc = bench.run_bench([bench.parse_spec("im-2"), bench.parse_spec("single")],
+                          decisions=1500, quick=True)  # fmt: skip
+    im, single = doc["strategies"]
+    assert seen == [("im-2", doc["states"]["count"])]
+    assert im["own"] == {"decisions_seen": doc["states"]["count"], "horizon": 2}
+    assert im["reference"] is None and im["speedup"]["core_vs_reference"] is None
+    assert im["core"]["evaluations"]["per_level_max"] == COUNTS["im-2"]
+    assert "own" not in single and single["reference"]["calls"] > 0
+    # Its rows: in-core, Python and reference (the reference's four columns "-"), margin.
+    rows = [line for line in bench.format_table(doc).splitlines() if line.startswith("im-2")]
+    assert len(rows) == 3 and rows[1].split()[-4:] == ["-", "-", "-", "-"]

@@ -24,6 +24,7 @@ import pytest
 
 import pmsm_fcs as pf
 from pmsm_fcs import bench, bench_capi
+from pmsm_fcs.bench import cbuild
 
 #: Subprocesses and builds: part of the slow set (deselect with -m 'not slow').
 pytestmark = pytest.mark.slow
@@ -494,8 +495,8 @@ def test_bench_capi_section_formats():
 
 def test_bench_capi_outside_a_source_checkout_says_why(monkeypatch, tmp_path):
     # An installed wheel has no rust/capi: --capi must say so, not fail obscurely.
-    fake = tmp_path / "site-packages" / "pmsm_fcs" / "bench_capi.py"
-    monkeypatch.setattr(bench_capi, "__file__", str(fake))
+    fake = tmp_path / "site-packages" / "pmsm_fcs" / "bench" / "cbuild.py"
+    monkeypatch.setattr(cbuild, "__file__", str(fake))
     with pytest.raises(pf.ParameterError, match="--capi is not available: it needs a source"):
         bench_capi.source_root()
     monkeypatch.undo()

@@ -1,6 +1,6 @@
 /*
  * A naive C baseline of the controller, for `pmsm-fcs bench --capi`
- * (python/pmsm_fcs/bench_capi.py): the strategies single, full-N (N = 1..4) and im-N
+ * (python/pmsm_fcs/bench/capi.py): the strategies single, full-N (N = 1..4) and im-N
  * (N = 2..4) with the L1 cost, written the way a drive engineer writes them first: loops
  * over the eight states (nested, one loop per horizon step), fabs, the platform's sin and
  * cos, no hand SIMD, no pruning, no tables beyond the state voltages. It does not

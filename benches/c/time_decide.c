@@ -1,5 +1,5 @@
 /*
- * Times pmsm_fcs_decide from C, for `pmsm-fcs bench --capi` (python/pmsm_fcs/bench_capi.py).
+ * Times pmsm_fcs_decide from C, for `pmsm-fcs bench --capi` (python/pmsm_fcs/bench/capi.py).
  *
  *   time_decide STATES STRATEGY HORIZON COST DECISIONS WARMUP CLOCK_SAMPLES LATENCY_OUT
  *               CLOCK_OUT

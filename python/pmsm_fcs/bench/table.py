@@ -1,5 +1,6 @@
-"""The readable report of a ``pmsm-fcs bench`` document (:func:`pmsm_fcs.bench.run_bench`):
-the in-core table, the Python and reference table, the budget margins."""
+"""The readable report of a ``pmsm-fcs bench`` document (:func:`pmsm_fcs.bench.run.run_bench`):
+the in-core table, the Python and reference table, the budget margins. It reads the
+document only (no other module of the bench)."""
 
 from __future__ import annotations
 
@@ -68,11 +69,13 @@ def format_table(doc: dict[str, Any]) -> str:
     ]
     for r in rows:
         p, ref, sp = r["python"], r["reference"], r["speedup"]
+        # A family without a pure-Python reference (``reference: null``) shows "-".
+        versus = (f"{ref['mean_ns'] / 1e3:>11,.1f}{ref['calls']:>7,}"
+                  f"{sp['core_vs_reference']:>9,.0f}{sp['python_vs_reference']:>8,.0f}"
+                  if ref else f"{'-':>11}{'-':>7}{'-':>9}{'-':>8}")  # fmt: skip
         lines.append(
             f"{r['name']:<13}{_n(p['batch_mean_ns']):>9}{_n(p['mean_ns']):>9}"
-            f"{_n(p['p99_ns']):>9}{_n(p['p99_9_ns']):>9}{_n(p['added_ns']):>8}"
-            f"{ref['mean_ns'] / 1e3:>11,.1f}{ref['calls']:>7,}"
-            f"{sp['core_vs_reference']:>9,.0f}{sp['python_vs_reference']:>8,.0f}"
+            f"{_n(p['p99_ns']):>9}{_n(p['p99_9_ns']):>9}{_n(p['added_ns']):>8}" + versus
         )
     lines += [
         "",

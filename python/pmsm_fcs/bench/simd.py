@@ -18,8 +18,9 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-from . import _core
-from .bench import STATE_FIELDS
+from .. import _core
+from .families import TS, family
+from .states import STATE_FIELDS
 
 #: Interleaved rounds per strategy.
 ROUNDS = 5
@@ -40,21 +41,16 @@ def run(
     rounds: int = ROUNDS,
 ) -> dict[str, Any]:
     """The ``simd`` section of the bench document for the dispatched strategies of
-    ``specs`` (bench :class:`~pmsm_fcs.bench.Spec` objects)."""
+    ``specs`` (:class:`~pmsm_fcs.bench.spec.Spec` objects)."""
     say = progress or (lambda _msg: None)
     levels = list(_core.simd_levels())
     active = _core.simd_level()
     rows = []
     try:
         for spec in specs:
-            ctrl = _core.Controller(
-                _core.MotorParams.paper(),
-                ts=30e-6,
-                strategy=spec.strategy,
-                horizon=spec.horizon,
-                cost=spec.cost,
-            )
-            own = list(ctrl.simd_levels)  # the levels its search is compiled for
+            ctrl = family(spec).controller(spec, TS)
+            # The levels its search is compiled for (none: a family without vector levels).
+            own = list(getattr(ctrl, "simd_levels", ()))
             if len(own) < 2:
                 continue
             say(f"timing {spec.name} at every vector level ({', '.join(own)})")
