@@ -1,6 +1,7 @@
-"""The closed loop in Rust, by its older name: :func:`run_rust` is
-:func:`pmsm_fcs.simulation.run` and :func:`run_rust_batch` is
-:func:`pmsm_fcs.simulation.run_batch` (there is one closed loop, ``rust/sim``)."""
+"""Stays because ``pmsm_fcs.engine.run_rust``/``run_rust_batch`` are 0.1.0 import paths.
+
+They are :func:`pmsm_fcs.simulation.run` and :func:`pmsm_fcs.simulation.run_batch` by their
+older names (there is one closed loop, ``rust/sim``)."""
 
 from __future__ import annotations
 

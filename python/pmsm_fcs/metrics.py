@@ -1,4 +1,6 @@
-"""Moved into a subpackage; ``import pmsm_fcs.metrics`` still gives the moved module."""
+"""Stays because ``pmsm_fcs.metrics`` is a 0.1.0 import path.
+
+It is :mod:`pmsm_fcs.analysis.metrics` itself (one module object)."""
 
 import sys
 

@@ -1,5 +1,7 @@
-"""The simulated motor (spec §7): a public path to :mod:`pmsm_fcs.simulation.plant`, where
-:class:`Plant` (the Rust plant of ``rust/sim`` stepped from Python) is documented."""
+"""Stays because ``from pmsm_fcs.plant import Plant, ...`` is a 0.1.0 import path.
+
+The simulated motor (spec §7) is :mod:`pmsm_fcs.simulation.plant`, where :class:`Plant` (the
+Rust plant of ``rust/sim`` stepped from Python) is documented."""
 
 from __future__ import annotations
 

@@ -1,4 +1,6 @@
-"""Moved into a subpackage; ``import pmsm_fcs.scenarios`` still gives the moved module."""
+"""Stays because ``pmsm_fcs.scenarios`` is a 0.1.0 import path.
+
+It is :mod:`pmsm_fcs.experiments.scenarios` itself (one module object)."""
 
 import sys
 
