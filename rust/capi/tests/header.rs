@@ -133,10 +133,16 @@ fn the_generated_header_declares_the_whole_api() {
     // Guards the generator's setup (a wrong source path would give an empty header that a
     // regeneration would commit): every exported function and type is in it.
     let text = String::from_utf8(generate()).expect("the header is UTF-8");
-    let lib = std::fs::read_to_string(crate_dir().join("src/lib.rs")).unwrap();
-    let speed = std::fs::read_to_string(crate_dir().join("src/speed.rs")).unwrap();
+    // Every source file of the crate: a module added later is covered without a change here.
+    let mut sources = String::new();
+    for entry in std::fs::read_dir(crate_dir().join("src")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "rs") {
+            sources += &std::fs::read_to_string(&path).unwrap();
+        }
+    }
     let mut functions = 0;
-    for line in lib.lines().chain(speed.lines()) {
+    for line in sources.lines() {
         let Some(rest) = line
             .strip_prefix("pub unsafe extern \"C\" fn ")
             .or_else(|| line.strip_prefix("pub extern \"C\" fn "))
