@@ -20,9 +20,7 @@ is refused before any work.
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
-import json
 import sys
 import time
 from pathlib import Path
@@ -32,111 +30,11 @@ from .. import outputs
 from ..errors import ParameterError
 from ..experiments import scenarios
 from .args import bounded, bounded_int
+from .simulate_inputs import MAX_LOAD, MAX_RPM, MAX_T, i_d_ref, mismatch, read_series, steps
+from .simulate_outputs import OUT_FORMATS, PLOT_FORMATS, check_outputs, save, written_files
+from .simulate_report import print_run
 
-_MOTOR_FIELDS = ("rs", "ld", "lq", "psi_f", "j", "b")
-#: A model parameter may be off from the plant's by a factor of at most 100 either way.
-_FACTOR = bounded(0.01, 100.0)
-#: File formats of ``--out`` and ``--plot``, by extension.
-OUT_FORMATS = (".npz", ".csv", ".mat")
-PLOT_FORMATS = (".png", ".svg", ".pdf")
-#: Bounds of the profiles given on the command line: far beyond any drive of this kind,
-#: near enough that a typo (an extra three zeros) is refused.
-_MAX_RPM = 1e5
-_MAX_LOAD = 1e4
-_MAX_T = 100.0
-
-
-def _mismatch(text: str) -> tuple[str, float]:
-    name, _, value = text.partition("=")
-    if name not in _MOTOR_FIELDS or not value:
-        raise argparse.ArgumentTypeError(
-            f"--mismatch {text!r} is not allowed: expected NAME=FACTOR with NAME one of "
-            f"{', '.join(_MOTOR_FIELDS)}"
-        )
-    try:
-        return name, _FACTOR(value)
-    except argparse.ArgumentTypeError as exc:
-        raise argparse.ArgumentTypeError(f"--mismatch {text!r}: FACTOR {exc}") from None
-
-
-def _points(pairs: list[tuple[float, float]], what: str, bound: float) -> Any:
-    """A :class:`~pmsm_fcs.simulation.Steps` from (t, value) points: each value holds from
-    its time until the next point's; before the first point (if it is after 0) the value
-    is 0."""
-    from ..simulation import Steps
-
-    last = -1.0
-    for t, v in pairs:
-        if not (0.0 <= t <= _MAX_T) or t <= last:
-            raise argparse.ArgumentTypeError(
-                f"{what}: time {t:g} is not allowed: expected times from 0 to {_MAX_T:g} s, "
-                "strictly increasing"
-            )
-        if not abs(v) <= bound:
-            raise argparse.ArgumentTypeError(
-                f"{what}: value {v:g} is not allowed: expected -{bound:g} to {bound:g}"
-            )
-        last = t
-    if not pairs:
-        raise argparse.ArgumentTypeError(f"{what}: expected at least one point T:VALUE")
-    if pairs[0][0] == 0.0:
-        return Steps(pairs[0][1], tuple(pairs[1:]))
-    return Steps(0.0, tuple(pairs))
-
-
-def _steps(bound: float, unit: str) -> Any:
-    """The type of ``--speed``/``--load``/``--iq``: ``T:VALUE[,T:VALUE...]`` (t in s)."""
-
-    def parse(text: str) -> Any:
-        pairs = []
-        for item in text.split(","):
-            t, sep, v = item.strip().partition(":")
-            try:
-                if not sep:
-                    raise ValueError
-                pairs.append((float(t), float(v)))
-            except ValueError:
-                raise argparse.ArgumentTypeError(
-                    f"{text!r} is not allowed: expected T:VALUE pairs separated by commas, "
-                    f"t in s and the value in {unit} (like 0:1000,0.2:500)"
-                ) from None
-        return _points(pairs, repr(text), bound)
-
-    parse.__name__ = "profile"
-    return parse
-
-
-def read_series(path: Any, bound: float, unit: str) -> Any:
-    """A time-series CSV ``t,value`` (t in s, value in ``unit``; an optional header line) as
-    a piecewise-constant profile (each row holds until the next)."""
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
-    except OSError as exc:
-        raise ParameterError(f"{path} cannot be read: {exc.strerror or exc}") from None
-    pairs = []
-    for i, row in enumerate(rows):
-        try:
-            if len(row) != 2:
-                raise ValueError
-            pairs.append((float(row[0]), float(row[1])))
-        except ValueError:
-            if i == 0:  # a header line
-                continue
-            raise ParameterError(
-                f"{path} line {i + 1} = {','.join(row)!r} is not allowed: expected two "
-                f"numbers t,value (t in s, the value in {unit})"
-            ) from None
-    try:
-        return _points(pairs, str(path), bound)
-    except argparse.ArgumentTypeError as exc:
-        raise ParameterError(str(exc)) from None
-
-
-def _i_d_ref(text: str) -> Any:
-    if text == "mtpa":
-        return "mtpa"
-    return bounded(-1e4, 1e4, "A")(text)
+__all__ = ["OUT_FORMATS", "PLOT_FORMATS", "main", "read_series", "register"]
 
 
 def _scenario_lines() -> str:
@@ -168,18 +66,18 @@ def register(subparsers: Any) -> None:
     g.add_argument("--motor", default=None, metavar="FILE",
                    help="the motor, a TOML or JSON file (MotorParams.from_file; default the "
                    "paper's motor)")  # fmt: skip
-    g.add_argument("--speed", type=_steps(_MAX_RPM, "rpm"), default=None, metavar="T:RPM,...",
+    g.add_argument("--speed", type=steps(MAX_RPM, "rpm"), default=None, metavar="T:RPM,...",
                    help="speed reference steps, t [s] : speed [rpm] (default 0:1000)")  # fmt: skip
     g.add_argument("--speed-csv", default=None, metavar="FILE",
                    help="speed reference time series, rows t [s], speed [rpm]")  # fmt: skip
-    g.add_argument("--load", type=_steps(_MAX_LOAD, "N m"), default=None, metavar="T:NM,...",
+    g.add_argument("--load", type=steps(MAX_LOAD, "N m"), default=None, metavar="T:NM,...",
                    help="load torque steps, t [s] : torque [N m] (default 0:0)")  # fmt: skip
     g.add_argument("--load-csv", default=None, metavar="FILE",
                    help="load torque time series, rows t [s], torque [N m]")  # fmt: skip
     g.add_argument("--held-speed", action="store_true",
                    help="a dynamometer holds the speed at the first --speed value (the load "
                    "is ignored)")  # fmt: skip
-    g.add_argument("--t-end", type=bounded(0.0, _MAX_T, "s", lo_open=True), default=None,
+    g.add_argument("--t-end", type=bounded(0.0, MAX_T, "s", lo_open=True), default=None,
                    help="duration [s], up to 100 (default: the scenario's, or 0.1 s after the "
                    "last profile change)")  # fmt: skip
     g.add_argument("--dead-time", type=bounded(0.0, 1e-4, "s"), default=0.0,
@@ -206,7 +104,7 @@ def register(subparsers: Any) -> None:
                    help="most nodes a decision may expand (bnb, sphere)")  # fmt: skip
     g.add_argument("--ts", type=bounded(1e-6, 1e-3, "s"), default=30e-6,
                    help="sample time [s], 1e-6 to 1e-3 (default 30e-6)")  # fmt: skip
-    g.add_argument("--mismatch", type=_mismatch, action="append", default=[],
+    g.add_argument("--mismatch", type=mismatch, action="append", default=[],
                    metavar="NAME=FACTOR",
                    help="scale a parameter of the controller's model; repeatable")  # fmt: skip
     g = p.add_argument_group("references and the speed loop")
@@ -216,9 +114,9 @@ def register(subparsers: Any) -> None:
     g.add_argument("--eso-gains", default="paper", choices=_core.ESO_PRESETS)
     g.add_argument("--alpha", type=bounded(0.1, 1e5, "rad/s"), default=None,
                    help="speed-loop bandwidth [rad/s] (default 2 pi 20 Hz)")  # fmt: skip
-    g.add_argument("--iq", type=_steps(1e4, "A"), default=None, metavar="T:A,...",
+    g.add_argument("--iq", type=steps(1e4, "A"), default=None, metavar="T:A,...",
                    help="iq* steps, t [s] : current [A], with --speed-loop none")  # fmt: skip
-    g.add_argument("--id-ref", type=_i_d_ref, default=0.0, metavar="A|mtpa",
+    g.add_argument("--id-ref", type=i_d_ref, default=0.0, metavar="A|mtpa",
                    help="d-axis reference: a constant [A] or mtpa (default 0)")  # fmt: skip
     g.add_argument("--iq-limit", type=bounded(0.0, 1e4, "A", lo_open=True), default=None,
                    help="where the speed loop saturates iq* [A] (default: the one-period "
@@ -258,61 +156,6 @@ def main(args: Any) -> int:
     except OSError as exc:  # the disk filled up or went away while writing
         print(f"pmsm-fcs simulate: error: writing failed: {exc}", file=sys.stderr)
         return 1
-
-
-def _save(r: Any, path: Any) -> None:
-    """Write ``r`` to ``path`` in the format its extension names, whole or not at all (a
-    CSV's metadata to its sidecar ``<name>.json``, also whole or not at all)."""
-    from ..simulation.results import sidecar_path
-
-    suffix = Path(path).suffix.lower()
-    with outputs.atomic_file(path) as tmp:  # tmp keeps the extension: savez adds none
-        if suffix == ".csv":
-            meta = tmp.with_name(tmp.name + ".json")
-            try:
-                r.save_csv(tmp, metadata_path=meta)
-                outputs.write_text(sidecar_path(path), meta.read_text())
-            finally:
-                meta.unlink(missing_ok=True)
-        elif suffix == ".mat":
-            r.save_mat(tmp)
-        else:
-            r.save_npz(tmp)
-
-
-def _check_outputs(args: Any) -> list[str]:
-    """Every path to write, checked before the run (with a CSV's sidecar, and scipy for a
-    .mat); the paths in the order they will be reported."""
-    from ..simulation.results import sidecar_path
-
-    paths = []
-    if args.out is not None:
-        out = outputs.check_file("--out", args.out, OUT_FORMATS)
-        paths.append(args.out)
-        if out.suffix.lower() == ".csv":
-            outputs.check_file("--out (its metadata)", sidecar_path(out))
-        if out.suffix.lower() == ".mat":
-            try:
-                import scipy.io  # noqa: F401
-            except ImportError:
-                raise ParameterError(
-                    f"--out = {args.out!r} is not allowed here: writing .mat needs scipy "
-                    "(pip install scipy)"
-                ) from None
-    if args.csv is not None:
-        outputs.check_file("--csv", args.csv, (".csv",))
-        outputs.check_file("--csv (its metadata)", sidecar_path(args.csv))
-        paths.append(args.csv)
-    if args.plot is not None:
-        outputs.check_file("--plot", args.plot, PLOT_FORMATS)
-        try:
-            import matplotlib  # noqa: F401
-        except ImportError:
-            raise ParameterError(
-                f"--plot = {args.plot!r} is not allowed here: drawing needs matplotlib "
-                "(pip install matplotlib)"
-            ) from None
-    return paths
 
 
 def _motor(args: Any) -> Any:
@@ -386,12 +229,12 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
         return scenario.config(motor=motor, **options), scenario
     speed = args.speed
     if args.speed_csv is not None:
-        speed = read_series(args.speed_csv, _MAX_RPM, "rpm")
+        speed = read_series(args.speed_csv, MAX_RPM, "rpm")
     if speed is None:
         speed = Steps(1000.0)
     load = args.load
     if args.load_csv is not None:
-        load = read_series(args.load_csv, _MAX_LOAD, "N m")
+        load = read_series(args.load_csv, MAX_LOAD, "N m")
     if load is None:
         load = Steps(0.0)
     w_ref = Steps(rpm_to_rad_s(speed.initial),
@@ -408,39 +251,7 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
                      **options), None  # fmt: skip
 
 
-def _print_own_metrics(cfg: Any, r: Any) -> None:
-    """The metrics of one's own drive: over the last tenth of the run (at least one period)
-    the speed and its error, the mean torque and currents; the switching frequency; the
-    phase-current THD there when the speed is steady enough for one."""
-    import numpy as np
-
-    from ..analysis import metrics
-    from ..simulation import rad_s_to_rpm
-
-    n = len(r)
-    tail = slice(n - max(1, n // 10), n)
-    rpm = rad_s_to_rpm(r.w_m[tail])
-    err = rpm - rad_s_to_rpm(r.w_ref[tail])
-    t0 = r.t[tail][0]
-    print(f"last {1e3 * (r.t[-1] - t0 + r.ts):.1f} ms: speed {rpm.mean():.2f} rpm "
-          f"(max |error| {np.abs(err).max():.2f} rpm), T_e {r.T_e[tail].mean():.4f} N m "
-          f"(std {r.T_e[tail].std():.4f}), i_d {r.i_d[tail].mean():.4f} A, i_q "
-          f"{r.i_q[tail].mean():.4f} A (iq* {r.i_q_ref[tail].mean():.4f} A)")  # fmt: skip
-    f_sw = metrics.switching_frequency(r.state, r.ts)
-    line = f"switching frequency {f_sw / 1e3:.2f} kHz"
-    f1 = cfg.motor.p * abs(float(r.w_m[tail].mean())) / (2 * np.pi)
-    try:
-        res = metrics.thd(r.i_a[tail], 1.0 / r.ts, f1)
-        if res.valid:
-            line += f"; THD50 of i_a {res.thd50:.2f} % over {res.periods} periods of {f1:.1f} Hz"
-    except ParameterError:  # too short a window, or no rotation: no THD to report
-        pass
-    print(line)
-
-
 def _simulate(args: Any) -> int:
-    from ..experiments import paper as rep
-    from ..report import text as tx
     from ..sweep import simulate
 
     try:
@@ -448,65 +259,19 @@ def _simulate(args: Any) -> int:
     except argparse.ArgumentTypeError as exc:
         raise ParameterError(str(exc)) from None
     # Output paths are checked before the run, not after it.
-    written = _check_outputs(args)
+    written = check_outputs(args)
     start = time.perf_counter()
     r = simulate(cfg, args.engine)
     wall = time.perf_counter() - start
     for path in written:
-        _save(r, path)
+        save(r, path)
     figure = None
     if args.plot is not None:
         figure = r.plot()
         with outputs.atomic_file(args.plot) as tmp:
             figure.savefig(tmp, format=Path(args.plot).suffix.lower().lstrip("."))
-    ctrl = cfg.controller()
-    horizon = ctrl.horizon
-    speed_loop = cfg.speed_loop
-    label = f"{args.strategy}-{horizon}, {speed_loop}" + (
-        f" ({args.eso_gains})" * (speed_loop == "eso")
-    )
-    if scenario is not None:
-        print(f"{scenario.name}: {scenario.description}")
-    else:
-        print(f"{cfg.label}: {json.dumps(cfg.motor.to_dict())}")
-    extras = []
-    if cfg.i_d_ref != 0.0:
-        extras.append(f"id* {cfg.i_d_ref}")
-    if speed_loop != "none":
-        extras.append(f"iq* limit {cfg.i_q_limit_in_force:.3f} A")
-    if cfg.dead_time:
-        extras.append(f"dead time {cfg.dead_time * 1e6:g} us")
-    print(f"controller {label}, ts = {args.ts * 1e6:g} us, {len(r):,} periods, "
-          f"{wall:.2f} s wall ({len(r) / wall:,.0f} periods/s)"
-          + "".join(f", {e}" for e in extras))  # fmt: skip
-    print(f"max |i_d|, |i_q| = {abs(r.i_d).max():.3f}, {abs(r.i_q).max():.3f} A; "
-          f"limited decisions: {int(r.limited.sum())}; faults: {int(r.fault.sum())}")  # fmt: skip
-    if scenario is None:
-        _print_own_metrics(cfg, r)
-    else:
-        variant = rep.Variant("cli", label, args.strategy, horizon, speed_loop,
-                              args.eso_gains, args.im_cost)  # fmt: skip
-        try:
-            records = rep.evaluate(scenario, variant, r)
-        except ParameterError as exc:  # a window too short for a THD, say
-            print(f"metrics not computed: {exc}")
-            records = []
-        for rec in records:
-            m = rec["metrics"]
-            if m["thd50"] is not None:
-                print(f"  {rec['window']:>9}: THD50 a/b/c {tx.abc(m['thd50'], 2)} %, "
-                      f"TD {tx.abc(m['td'], 2)} %, f_sw {tx.khz(m)} kHz, speed pp "
-                      f"{tx.f(m['speed_ripple_pp_rpm'], 2)} rpm, torque std "
-                      f"{tx.f(m['torque_ripple_std_nm'])} N m")  # fmt: skip
-            else:
-                print(f"  {rec['window']:>9}: e_max {tx.f(m['e_max_rpm'], 2)} rpm, t_c "
-                      f"{tx.f(m['t_c_s'])} s, t_c torque {tx.f(m['t_c_torque_s'])} s")  # fmt: skip
-    files = list(written) + ([args.plot] if args.plot is not None else [])
-    for path in written:
-        if Path(path).suffix.lower() == ".csv":
-            from ..simulation.results import sidecar_path
-
-            files.insert(files.index(path) + 1, str(sidecar_path(path)))
+    print_run(args, cfg, scenario, r, wall)
+    files = written_files(args, written)
     if files:
         print("wrote " + ", ".join(files))
     return 0
