@@ -125,7 +125,7 @@ typedef struct PmsmFcsConfig {
   // Sphere decoding's node budget in stage-cost evaluations per decision: past it the
   // best sequence found is applied and the decision has `budget_hit`. 0 (the default)
   // takes `PMSM_FCS_DEFAULT_NODE_BUDGET`; otherwise at least 9 x horizon. The other
-  // strategies ignore it.
+  // strategies ignore it: any value is accepted for them and changes nothing.
   uint32_t node_budget;
   // Control period [s] (default 30e-6).
   double ts;
@@ -139,6 +139,14 @@ typedef struct PmsmFcsConfig {
 // Storage for one current controller: declare it (stack, static, work vector) and pass
 // it to `pmsm_fcs_controller_init`. Its contents are private. Once initialised it is
 // read-only: one controller may serve any number of drives and threads.
+//
+// Lifetime: `pmsm_fcs_controller_init` starts it (again: a re-init replaces it), then any
+// number of decisions; `pmsm_fcs_controller_clear` ends it and must come before the memory
+// is freed or reused, and after every thread's last decision. The library recognises an
+// initialised controller by a marker in the storage: it cannot tell a live controller from
+// a copy of one's bytes or from freed memory that still holds them, so a controller must
+// not be copied byte-wise to another place and used there, and memory that held one must be
+// cleared before it is given back.
 typedef struct PmsmFcsController {
   uint64_t opaque[256];
 } PmsmFcsController;
@@ -276,6 +284,18 @@ PmsmFcsStatus pmsm_fcs_controller_init(struct PmsmFcsController *ctrl,
                                        const struct PmsmFcsConfig *config,
                                        struct PmsmFcsError *err);
 
+// Ends the controller's life in `ctrl`: clears its init marker (and every other byte), so
+// that a later call on this memory returns `PMSM_FCS_ERR_NOT_INITIALIZED` instead of
+// reading it as a controller. Call it before the storage is freed or reused for anything
+// else (a marker left in freed memory would pass the check when the memory is handed out
+// again). Clearing storage that holds no controller is allowed and does nothing more.
+// Returns `PMSM_FCS_ERR_NULL` or `PMSM_FCS_ERR_ALIGNMENT` for a bad pointer.
+//
+// # Safety
+// `ctrl` is NULL or points to writable memory for a `PmsmFcsController` that no other
+// thread uses during the call or after it.
+PmsmFcsStatus pmsm_fcs_controller_clear(struct PmsmFcsController *ctrl);
+
 // One decision at sample instant k: call it once per control period. Fails only for a
 // NULL or uninitialised argument or an `applied` outside 0..7; a non-finite measurement
 // gives `PMSM_FCS_OK` and a decision flagged `fault`. On failure `*out` (if `out` is not
@@ -403,6 +423,14 @@ PmsmFcsStatus pmsm_fcs_speed_pi_set_integral(struct PmsmFcsSpeedPi *pi,
 PmsmFcsStatus pmsm_fcs_speed_pi_integral(const struct PmsmFcsSpeedPi *pi,
                                          double *integral);
 
+// Clears the PI in `pi` (every byte, its init marker too): later calls return
+// `PMSM_FCS_ERR_NOT_INITIALIZED` until the next init. Call it before the storage is freed
+// or reused, as `pmsm_fcs_controller_clear`.
+//
+// # Safety
+// `pi` is NULL or points to writable memory for a `PmsmFcsSpeedPi`.
+PmsmFcsStatus pmsm_fcs_speed_pi_clear(struct PmsmFcsSpeedPi *pi);
+
 // An ESO (paper eq. 23, forward Euler at `ts`) with control law eq. 24: `k` [A s/rad],
 // feedback gain `kp` [A s/rad], observer gains `b1` [1/s], `b2` [1/s^2], limit `i_max`;
 // state `z1 = z2 = 0`.
@@ -473,6 +501,14 @@ PmsmFcsStatus pmsm_fcs_eso_reset(struct PmsmFcsEso *eso,
 PmsmFcsStatus pmsm_fcs_eso_state(const struct PmsmFcsEso *eso,
                                  double *z1,
                                  double *z2);
+
+// Clears the ESO in `eso` (every byte, its init marker too): later calls return
+// `PMSM_FCS_ERR_NOT_INITIALIZED` until the next init. Call it before the storage is freed
+// or reused, as `pmsm_fcs_controller_clear`.
+//
+// # Safety
+// `eso` is NULL or points to writable memory for a `PmsmFcsEso`.
+PmsmFcsStatus pmsm_fcs_eso_clear(struct PmsmFcsEso *eso);
 
 #ifdef __cplusplus
 }  // extern "C"

@@ -231,6 +231,7 @@ def test_the_c_test_passes(c_report):
     assert "RESULT: PASS (0 failed checks)" in proc.stdout, proc.stdout
     assert "FAIL" not in proc.stdout.replace("RESULT: PASS", ""), proc.stdout
     assert "errors: ok" in proc.stdout
+    assert "lifetime: ok" in proc.stdout
 
 
 def test_every_python_decision_is_repeated_bit_for_bit(c_report):

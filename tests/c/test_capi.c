@@ -199,13 +199,6 @@ static void test_errors(void) {
         bad.node_budget = 45;
         CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_OK, "%s",
               err.message);
-        bad = config; /* IM-2: the bound holds for every strategy (the core's check) */
-        bad.node_budget = 17;
-        CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_ERR_PARAMETER,
-              "budget im");
-        CHECK(contains(err.message, "node_budget = 17 is not allowed") &&
-                  contains(err.message, "9 x horizon = 18"),
-              "%s", err.message);
         bad = config;
         bad.strategy = 9;
         CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_ERR_STRATEGY, "s");
@@ -386,6 +379,103 @@ static void test_errors(void) {
               "eso out %g", out);
     }
     printf("errors: %s\n", failures == before ? "ok" : "FAILED");
+}
+
+/* -- 1b. what the header promises about node_budget and a controller's lifetime ----- */
+
+static void test_lifetime(void) {
+    PmsmFcsMotorParams motor;
+    PmsmFcsConfig config, odd;
+    PmsmFcsController ctrl, plain;
+    PmsmFcsError err;
+    PmsmFcsDecision d, want;
+    PmsmFcsMeasurement m = {0.0, 1.5, 0.3, 418.9, 0.0, 2.0, 4};
+    PmsmFcsSpeedPi pi;
+    PmsmFcsEso eso;
+    double out = 0.0;
+    uint32_t s;
+    int before = failures;
+
+    pmsm_fcs_motor_paper(&motor);
+    pmsm_fcs_config_default(&config);
+    /* The strategies other than sphere ignore node_budget (the header): any value, even one
+     * sphere would refuse, gives the decision of the default. */
+    for (s = PMSM_FCS_STRATEGY_SINGLE; s <= PMSM_FCS_STRATEGY_BNB; s++) {
+        uint32_t budgets[3] = {1, 17, 4294967295u};
+        int k;
+        config.strategy = s;
+        CHECK(pmsm_fcs_controller_init(&plain, &motor, &config, &err) == PMSM_FCS_OK, "%s",
+              err.message);
+        CHECK(pmsm_fcs_decide(&plain, &m, &want) == PMSM_FCS_OK, "decide");
+        for (k = 0; k < 3; k++) {
+            odd = config;
+            odd.node_budget = budgets[k];
+            CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &odd, &err) == PMSM_FCS_OK,
+                  "strategy %u node_budget %u: %s", s, budgets[k], err.message);
+            CHECK(pmsm_fcs_decide(&ctrl, &m, &d) == PMSM_FCS_OK && equal_decisions(&d, &want),
+                  "strategy %u node_budget %u changed the decision", s, budgets[k]);
+        }
+    }
+    /* Sphere reads it and still refuses one below 9 x horizon. */
+    odd = config;
+    odd.strategy = PMSM_FCS_STRATEGY_SPHERE;
+    odd.horizon = 2;
+    odd.node_budget = 17;
+    CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &odd, &err) == PMSM_FCS_ERR_PARAMETER,
+          "sphere budget");
+    CHECK(contains(err.message, "9 x horizon = 18"), "%s", err.message);
+
+    /* clear ends a controller's life: the marker is gone, every call says so. */
+    config.strategy = PMSM_FCS_STRATEGY_IM;
+    CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &config, &err) == PMSM_FCS_OK, "init");
+    CHECK(pmsm_fcs_controller_clear(&ctrl) == PMSM_FCS_OK, "clear");
+    CHECK(pmsm_fcs_decide(&ctrl, &m, &d) == PMSM_FCS_ERR_NOT_INITIALIZED && d.fault,
+          "decide after clear");
+    CHECK(pmsm_fcs_controller_horizon(&ctrl, &s) == PMSM_FCS_ERR_NOT_INITIALIZED, "horizon");
+    {
+        /* Freed and reused memory: the bytes of a cleared controller, handed out again,
+         * are not a controller (without clear they would pass the marker check). */
+        unsigned char *heap = malloc(sizeof(PmsmFcsController));
+        PmsmFcsController *h = (PmsmFcsController *)(void *)heap;
+        CHECK(heap != NULL, "malloc");
+        if (heap != NULL) {
+            CHECK(pmsm_fcs_controller_init(h, &motor, &config, &err) == PMSM_FCS_OK, "init");
+            CHECK(pmsm_fcs_controller_clear(h) == PMSM_FCS_OK, "clear heap");
+            for (size_t i = 0; i < sizeof(PmsmFcsController); i++) {
+                CHECK(heap[i] == 0, "byte %zu not cleared", i);
+                if (heap[i] != 0) break;
+            }
+            CHECK(pmsm_fcs_decide(h, &m, &d) == PMSM_FCS_ERR_NOT_INITIALIZED, "reused");
+            free(heap);
+        }
+    }
+    CHECK(pmsm_fcs_controller_clear(&ctrl) == PMSM_FCS_OK, "clear twice");
+    CHECK(pmsm_fcs_controller_clear(NULL) == PMSM_FCS_ERR_NULL, "clear NULL");
+    {
+        static uint64_t raw[PMSM_FCS_CONTROLLER_SIZE / 8 + 1];
+        PmsmFcsController *mis = (PmsmFcsController *)(void *)((char *)raw + 1);
+        CHECK(pmsm_fcs_controller_clear(mis) == PMSM_FCS_ERR_ALIGNMENT, "clear misaligned");
+    }
+    CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &config, &err) == PMSM_FCS_OK &&
+              pmsm_fcs_decide(&ctrl, &m, &d) == PMSM_FCS_OK,
+          "a cleared controller can be initialised again");
+    pmsm_fcs_controller_clear(&ctrl);
+    pmsm_fcs_controller_clear(&plain);
+
+    /* The PI and the ESO have the same lifetime and the same clear. */
+    CHECK(pmsm_fcs_speed_pi_init_bandwidth(&pi, &motor, 3e-4, 50.0, &err) == PMSM_FCS_OK,
+          "pi");
+    CHECK(pmsm_fcs_speed_pi_clear(&pi) == PMSM_FCS_OK, "pi clear");
+    CHECK(pmsm_fcs_speed_pi_output(&pi, 1.0, 0.0, &out) == PMSM_FCS_ERR_NOT_INITIALIZED,
+          "pi after clear");
+    CHECK(pmsm_fcs_eso_init_paper(&eso, &motor, 3e-4, 125.7, &err) == PMSM_FCS_OK, "eso");
+    CHECK(pmsm_fcs_eso_clear(&eso) == PMSM_FCS_OK, "eso clear");
+    CHECK(pmsm_fcs_eso_output(&eso, 1.0, &out) == PMSM_FCS_ERR_NOT_INITIALIZED,
+          "eso after clear");
+    CHECK(pmsm_fcs_speed_pi_clear(NULL) == PMSM_FCS_ERR_NULL &&
+              pmsm_fcs_eso_clear(NULL) == PMSM_FCS_ERR_NULL,
+          "clear NULL");
+    printf("lifetime: %s\n", failures == before ? "ok" : "FAILED");
 }
 
 /* -- 2. vectors --------------------------------------------------------------------- */
@@ -804,6 +894,7 @@ int main(int argc, char **argv) {
     }
     printf("pmsm-fcs C API %s (ABI %u)\n", pmsm_fcs_version(), pmsm_fcs_abi_version());
     test_errors();
+    test_lifetime();
     rc = test_vectors(argv[1]);
     if (rc != 0) {
         printf("RESULT: ERROR\n");

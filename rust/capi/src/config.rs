@@ -67,8 +67,10 @@ pub(crate) fn read_config(c: &PmsmFcsConfig) -> Result<ControllerConfig, Failure
     } else {
         c.horizon as usize
     };
+    // Only sphere decoding reads the budget: the others ignore it, as the header says, so
+    // their controller gets the default (which every horizon's bound admits).
     let node_budget = match c.node_budget {
-        0 => core_::DEFAULT_NODE_BUDGET,
+        b if b == 0 || strategy != Strategy::Sphere => core_::DEFAULT_NODE_BUDGET,
         b => b,
     };
     Ok(ControllerConfig {

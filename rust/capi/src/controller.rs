@@ -82,3 +82,18 @@ pub(crate) unsafe fn controller_ref<'a>(
     }
     Ok(&(*ctrl.cast::<ControllerSlot>()).inner)
 }
+
+/// Ends the controller's life in `ctrl`: clears its init marker (and every other byte), so
+/// that a later call on this memory returns `PMSM_FCS_ERR_NOT_INITIALIZED` instead of
+/// reading it as a controller. Call it before the storage is freed or reused for anything
+/// else (a marker left in freed memory would pass the check when the memory is handed out
+/// again). Clearing storage that holds no controller is allowed and does nothing more.
+/// Returns `PMSM_FCS_ERR_NULL` or `PMSM_FCS_ERR_ALIGNMENT` for a bad pointer.
+///
+/// # Safety
+/// `ctrl` is NULL or points to writable memory for a `PmsmFcsController` that no other
+/// thread uses during the call or after it.
+#[no_mangle]
+pub unsafe extern "C" fn pmsm_fcs_controller_clear(ctrl: *mut PmsmFcsController) -> PmsmFcsStatus {
+    guard(|| clear_storage(ctrl, "ctrl"))
+}

@@ -56,6 +56,18 @@ pub(crate) fn check_storage<T>(ptr: *const T, name: &'static str) -> Result<(), 
     Ok(())
 }
 
+/// Clears `storage` (a controller, PI or ESO): every byte 0, so its init marker is gone and
+/// every later call on it returns `PMSM_FCS_ERR_NOT_INITIALIZED` until the next init. The
+/// marker's store is volatile: it must happen even when the caller frees the memory next.
+pub(crate) unsafe fn clear_storage<S>(storage: *mut S, name: &'static str) -> PmsmFcsStatus {
+    if let Err((code, _)) = check_storage(storage, name) {
+        return code;
+    }
+    storage.cast::<u8>().write_bytes(0, size_of::<S>());
+    storage.cast::<u64>().write_volatile(0);
+    PMSM_FCS_OK
+}
+
 /// The core's error as a status code and message.
 pub(crate) fn core_error(e: core_::Error) -> Failure {
     let code = match e {

@@ -222,6 +222,17 @@ pub unsafe extern "C" fn pmsm_fcs_speed_pi_integral(
     })
 }
 
+/// Clears the PI in `pi` (every byte, its init marker too): later calls return
+/// `PMSM_FCS_ERR_NOT_INITIALIZED` until the next init. Call it before the storage is freed
+/// or reused, as `pmsm_fcs_controller_clear`.
+///
+/// # Safety
+/// `pi` is NULL or points to writable memory for a `PmsmFcsSpeedPi`.
+#[no_mangle]
+pub unsafe extern "C" fn pmsm_fcs_speed_pi_clear(pi: *mut PmsmFcsSpeedPi) -> PmsmFcsStatus {
+    guard(|| clear_storage(pi, "pi"))
+}
+
 // -- ESO --------------------------------------------------------------------------------------
 
 /// An ESO (paper eq. 23, forward Euler at `ts`) with control law eq. 24: `k` [A s/rad],
@@ -368,4 +379,15 @@ pub unsafe extern "C" fn pmsm_fcs_eso_state(
         }
         PMSM_FCS_OK
     })
+}
+
+/// Clears the ESO in `eso` (every byte, its init marker too): later calls return
+/// `PMSM_FCS_ERR_NOT_INITIALIZED` until the next init. Call it before the storage is freed
+/// or reused, as `pmsm_fcs_controller_clear`.
+///
+/// # Safety
+/// `eso` is NULL or points to writable memory for a `PmsmFcsEso`.
+#[no_mangle]
+pub unsafe extern "C" fn pmsm_fcs_eso_clear(eso: *mut PmsmFcsEso) -> PmsmFcsStatus {
+    guard(|| clear_storage(eso, "eso"))
 }

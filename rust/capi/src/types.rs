@@ -48,7 +48,7 @@ pub struct PmsmFcsConfig {
     /// Sphere decoding's node budget in stage-cost evaluations per decision: past it the
     /// best sequence found is applied and the decision has `budget_hit`. 0 (the default)
     /// takes `PMSM_FCS_DEFAULT_NODE_BUDGET`; otherwise at least 9 x horizon. The other
-    /// strategies ignore it.
+    /// strategies ignore it: any value is accepted for them and changes nothing.
     pub node_budget: u32,
     /// Control period [s] (default 30e-6).
     pub ts: f64,
@@ -121,6 +121,14 @@ pub struct PmsmFcsError {
 /// Storage for one current controller: declare it (stack, static, work vector) and pass
 /// it to `pmsm_fcs_controller_init`. Its contents are private. Once initialised it is
 /// read-only: one controller may serve any number of drives and threads.
+///
+/// Lifetime: `pmsm_fcs_controller_init` starts it (again: a re-init replaces it), then any
+/// number of decisions; `pmsm_fcs_controller_clear` ends it and must come before the memory
+/// is freed or reused, and after every thread's last decision. The library recognises an
+/// initialised controller by a marker in the storage: it cannot tell a live controller from
+/// a copy of one's bytes or from freed memory that still holds them, so a controller must
+/// not be copied byte-wise to another place and used there, and memory that held one must be
+/// cleared before it is given back.
 #[repr(C)]
 pub struct PmsmFcsController {
     pub opaque: [u64; 256],
