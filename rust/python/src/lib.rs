@@ -4,6 +4,7 @@
 mod args;
 mod batch;
 mod controller;
+mod envs;
 mod errors;
 mod params;
 mod plant;
@@ -28,5 +29,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     timing::register(m)?;
     simd::register(m)?;
+    envs::register(m)?;
     Ok(())
 }

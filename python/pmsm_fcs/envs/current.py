@@ -1,0 +1,68 @@
+"""``pmsm_fcs/CurrentControl-v0``: one PMSM at held speed, current control by switching
+states, as a ``gymnasium.Env`` (the vector form is :mod:`pmsm_fcs.envs.vector`).
+
+Both step the same Rust environments (``pmsm_fcs._core.CurrentEnvs``), the plant of
+``pmsm_fcs.run`` with ``held_speed=True``; this class is that with one drive.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+import numpy as np
+
+from ..switching import _index
+from .options import FIELDS, EnvOptions, drive_seeds, gym
+
+
+class CurrentControlEnv(gym.Env):  # type: ignore[misc]
+    """Current control of one PMSM whose speed a dynamometer holds.
+
+    Keyword options (all optional): ``motor`` (:class:`pmsm_fcs.MotorParams`, default the
+    paper's), ``ts`` [s], ``w_m`` (mechanical rad/s, default 1000 rpm), ``i_d_ref``,
+    ``i_q_ref`` [A] (None: drawn per episode, uniform within the speed loop's default
+    limit), ``max_steps`` (truncation, default 1000), ``action`` (``"switching"``),
+    ``random_start``, ``cost`` and ``lambda_sw`` (the stage cost the reward is minus of),
+    ``current_limit`` [A] (termination, default ``2 i_max``).
+
+    Step k -> k+1: the plant runs the period with ``u(k)``, the state chosen one step
+    earlier (``obs["applied"]``), and the action becomes ``u(k+1)``: one period of
+    computation delay, which the controller's delay compensation expects. The reward is
+    minus the stage cost (spec §4) of the current at k+1, plus ``lambda_sw`` times the leg
+    transitions from ``u(k)`` to the action. A step after the episode's end starts the
+    next episode (the vector environment's autoreset) and returns a reward of 0.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(self, render_mode: Optional[str] = None, **options: Any) -> None:
+        self.options = EnvOptions.check(**options)
+        self.render_mode = render_mode
+        self.observation_space = self.options.observation_space()
+        self.action_space = self.options.action_space()
+        self._envs = self.options.plants(1)
+
+    def _obs(self, arrays: Any) -> dict[str, Any]:
+        obs = {name: a[0] for name, a in zip(FIELDS, arrays)}
+        obs["applied"] = int(obs["applied"])
+        return obs
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """A new episode as ``pmsm_fcs.run`` starts one (zero currents, ``theta_e = 0``,
+        ``u(0) = V0``) or, with ``random_start=True``, from a drawn angle and currents."""
+        super().reset(seed=seed)
+        if options:
+            raise gym.error.Error(f"options = {options!r} is not allowed: expected None")
+        return self._obs(self._envs.reset(drive_seeds(self.np_random, 1))), {}
+
+    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        """Run one period; ``action`` (0..7) is the state applied from the next one."""
+        a = _index("action", action, "a switching state in 0..7", 7)
+        out = self._envs.step(np.array([a], dtype=np.uint8))
+        terminated, truncated = bool(out[6][0]), bool(out[7][0])
+        return self._obs(out[:5]), float(out[5][0]), terminated, truncated, {}
+
+
+__all__ = ["CurrentControlEnv"]
