@@ -28,9 +28,36 @@ never imports ``gem_controllers``, so nothing needs patching.
 from __future__ import annotations
 
 from .agent import Agent
+from .cascade import (
+    SPEED_ENV_ID,
+    TORQUE_ENV_ID,
+    SpeedAgent,
+    TorqueAgent,
+    current_for_torque,
+    make_speed_env,
+    make_torque_env,
+)
 from .env import CURRENT_LIMIT_FACTOR, ENV_ID, has_dead_time, make_env
+from .limits import ReferenceLimitWarning
 from .observe import Layout
+from .vector import VectorAgent, make_vec_env
 
 _has_dead_time = has_dead_time  # the name of version 0.2
 
-__all__ = ["CURRENT_LIMIT_FACTOR", "ENV_ID", "Agent", "Layout", "make_env"]
+__all__ = [
+    "CURRENT_LIMIT_FACTOR",
+    "ENV_ID",
+    "SPEED_ENV_ID",
+    "TORQUE_ENV_ID",
+    "Agent",
+    "Layout",
+    "ReferenceLimitWarning",
+    "SpeedAgent",
+    "TorqueAgent",
+    "VectorAgent",
+    "current_for_torque",
+    "make_env",
+    "make_speed_env",
+    "make_torque_env",
+    "make_vec_env",
+]

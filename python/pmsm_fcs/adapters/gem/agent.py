@@ -7,6 +7,7 @@ from typing import Any, Optional
 from ...current_loop import CurrentLoop
 from ...errors import ParameterError
 from ...switching import to_binary
+from .limits import ReferenceLimit
 from .observe import Layout
 
 
@@ -55,6 +56,7 @@ class Agent:
         self.env = env
         self.controller = controller
         self.loop = CurrentLoop(controller, applied=0, immediate=immediate)
+        self.limit = ReferenceLimit(controller.motor)
         self.last_decision: Any = None
 
     @property
@@ -85,11 +87,18 @@ class Agent:
             ``obs`` is not GEM's ``(state, reference)`` of this environment's sizes, holds
             something other than numbers, or carries no ``i_sq`` reference when
             ``i_q_ref`` is None.
+
+        Warns
+        -----
+        ReferenceLimitWarning
+            Once per reference, when it exceeds the controller's ``i_max`` (it is
+            saturated there).
         """
         state, ref = self.layout.split(obs)
         i_d, i_q, theta_e, w_m = self.layout.measured(state).tolist()
         i_d_ref = _reference(i_d_ref, self.layout.reference("i_sd", ref), "i_sd", self.layout)
         i_q_ref = _reference(i_q_ref, self.layout.reference("i_sq", ref), "i_sq", self.layout)
+        i_d_ref, i_q_ref = self.limit("i_d_ref", i_d_ref), self.limit("i_q_ref", i_q_ref)
         d = self.loop.step(i_d, i_q, theta_e, w_m=w_m, i_d_ref=i_d_ref, i_q_ref=i_q_ref)
         self.last_decision = d
         return to_binary(d.state)

@@ -69,6 +69,21 @@ def make_env(
     -------
     gymnasium.Env
     """
+    kwargs, limits = common_kwargs(motor, ts, w_m, dead_time)
+    kwargs["load"] = dict(omega_fixed=float(w_m))
+    if i_d_ref is not None or i_q_ref is not None:
+        refs = (("i_sd", 0.0 if i_d_ref is None else i_d_ref), ("i_sq", i_q_ref or 0.0))
+        kwargs["reference_generator"] = constant_references(refs, limits)
+    kwargs.update(options)
+    return _gem.make(ENV_ID, **kwargs)
+
+
+def common_kwargs(
+    motor: Any, ts: float, w_m: float, dead_time: bool
+) -> tuple[dict[str, Any], dict[str, float]]:
+    """GEM's arguments for ``motor`` at period ``ts`` (motor, limits, supply, tau, the
+    dead-time wrapper) and the limits: currents ``2 i_max``, voltage ``vdc``, speed twice
+    ``|w_m|`` or twice the speed whose back-EMF is ``vdc / sqrt 3``."""
     if not (isinstance(ts, (int, float)) and math.isfinite(ts) and ts > 0):
         raise ParameterError(f"ts = {ts!r} is not allowed: expected a finite number > 0")
     if not (isinstance(w_m, (int, float)) and math.isfinite(w_m)):
@@ -84,21 +99,24 @@ def make_env(
             nominal_values=dict(limits, i=float(motor.i_max)),
         ),
         supply=dict(u_nominal=float(motor.vdc)),
-        load=dict(omega_fixed=float(w_m)),
         tau=float(ts),
     )
-    if i_d_ref is not None or i_q_ref is not None:
-        refs = (("i_sd", 0.0 if i_d_ref is None else i_d_ref), ("i_sq", i_q_ref or 0.0))
-        kwargs["reference_generator"] = MultipleReferenceGenerator(
-            sub_generators=[
-                ConstReferenceGenerator(reference_state=name, reference_value=value / i_limit)
-                for name, value in refs
-            ]
-        )
     if dead_time:
         kwargs["physical_system_wrappers"] = (DeadTimeProcessor(steps=1),)
-    kwargs.update(options)
-    return _gem.make(ENV_ID, **kwargs)
+    return kwargs, limits
+
+
+def constant_references(refs: Any, limits: dict[str, float]) -> Any:
+    """GEM's generator of the constant references ``(state, SI value)``, each normalised by
+    its state's limit (``i`` for currents, ``omega``, or ``torque`` when given)."""
+    scale = {"i_sd": limits["i"], "i_sq": limits["i"]}
+    scale.update({k: v for k, v in limits.items() if k in ("omega", "torque")})
+    return MultipleReferenceGenerator(
+        sub_generators=[
+            ConstReferenceGenerator(reference_state=name, reference_value=value / scale[name])
+            for name, value in refs
+        ]
+    )
 
 
 def has_dead_time(system: Any) -> bool:
