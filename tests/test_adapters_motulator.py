@@ -35,6 +35,9 @@ TS = 30e-6
 T_END = 0.03
 
 pytestmark = pytest.mark.slow
+#: The motulator range the adapter supports (``pmsm_fcs.adapters.motulator.SUPPORTED``,
+#: the ``motulator`` extra of pyproject.toml); the venv installs it.
+MOTULATOR_PIN = "motulator>=0.18,<0.19"
 
 
 def _python_for_motulator() -> str:
@@ -62,14 +65,18 @@ def _run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def motulator_python(tmp_path_factory) -> str:
     py = VENV / "bin" / "python"
+    probe = (
+        "import importlib.metadata as m; v = tuple(int(x) for x in "
+        "m.version('motulator').split('.')[:2]); assert (0, 18) <= v < (0, 19)"
+    )
     ok = py.exists() and (
-        subprocess.run([str(py), "-c", "import motulator"], capture_output=True).returncode == 0
+        subprocess.run([str(py), "-c", probe], capture_output=True).returncode == 0
     )
     if not ok:
         shutil.rmtree(VENV, ignore_errors=True)
         _run([_python_for_motulator(), "-m", "venv", str(VENV)])
         _run([str(py), "-m", "pip", "install", "-q", "--upgrade", "pip"])
-        _run([str(py), "-m", "pip", "install", "-q", "motulator"])
+        _run([str(py), "-m", "pip", "install", "-q", MOTULATOR_PIN])
     wheels = tmp_path_factory.mktemp("wheel")
     _run([sys.executable, "-m", "maturin", "build", "--release", "-q", "--out", str(wheels)],
          cwd=ROOT)  # fmt: skip
@@ -167,7 +174,7 @@ def test_the_user_guides_motulator_snippet_runs(motulator_python, tmp_path):
     (code,) = [b for b in blocks if b.startswith("# motulator:")]
     proc = _run([motulator_python, "-c", code], cwd=tmp_path)
     promised = [m.strip() for m in re.findall(r"print\(.*\)\s+#\s*(.*)", code)]
-    assert proc.stdout.splitlines() == promised == ["True"]
+    assert proc.stdout.splitlines() == promised == ["True", "True"]
 
 
 FREE_SPEED_SIDE = """
@@ -227,3 +234,90 @@ def test_salient_motor_turning_backwards_matches(motulator_python, tmp_path):
         plant.step_state(states[-1], TS)
     assert got["state"] == states
     assert abs(np.mean(got["i_d"][200:]) + 1.0) < 0.1 and abs(np.mean(got["i_q"][200:]) + 3.0) < 0.1
+
+
+VECTOR_SIDE = """
+import json, math, sys
+import numpy as np
+import pmsm_fcs as pf
+from pmsm_fcs.adapters import motulator as mt
+from motulator.common.model import SolverCfg
+from motulator.drive import model, utils
+from motulator.drive.control import sm as control
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+from importlib.metadata import version
+w_m, ts, out = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]
+motor = pf.MotorParams.paper()
+ctrl = pf.Controller(motor, ts=ts, strategy="single")
+# Torque mode at held speed: the vector controller inside motulator's control system.
+system = control.VectorControlSystem(mt.FcsVectorController(ctrl))
+system.set_torque_ref(lambda t: 1.75 if t < 0.015 else 5.0)
+drive = mt.make_drive(motor, w_m=w_m)
+sim = model.Simulation(drive, system, show_progress=False,
+                       cfg=SolverCfg(rtol=1e-10, atol=1e-10))
+res = sim.simulate(t_stop=(1000 - 0.5) * ts)
+base = utils.BaseValues.from_nominal(
+    utils.NominalValues(U=220.0, I=7.07, f=66.7, P=1500.0, tau=10.0), n_p=motor.p)
+utils.plot(res, base)  # motulator's own plotting
+plt.savefig(out)
+# Speed mode, free mechanics: motulator's speed controller gives the torque reference.
+speed = control.VectorControlSystem(mt.FcsVectorController(ctrl),
+                                    control.SpeedController(J=motor.j, alpha_s=2 * math.pi * 20,
+                                                            tau_M_max=9.0))
+speed.set_speed_ref(50.0)
+free = model.Simulation(mt.make_drive(motor), speed, show_progress=False)
+res2 = free.simulate(t_stop=0.1)
+json.dump({
+    "version": version("motulator"), "supported": list(map(list, mt.SUPPORTED)),
+    "state": res.ctrl.ref.state.tolist(), "i_q_ref": res.ctrl.ref.i_s.imag.tolist(),
+    "i_q": res.ctrl.fbk.i_s.imag.tolist(), "w_M_end": float(res2.mdl.machine.w_M[-1]),
+    "tau_ref_max": float(np.max(res2.ctrl.ref.tau_M)),
+}, sys.stdout)
+"""
+
+
+def test_vector_controller_in_motulators_control_system_equals_ours(motulator_python, tmp_path):
+    fig = tmp_path / "motulator_plot.png"
+    proc = _run([motulator_python, "-c", VECTOR_SIDE, str(W_M), str(TS), str(fig)],
+                cwd=tmp_path)  # fmt: skip
+    got = json.loads(proc.stdout)
+    # The pinned range is the installed one, and the adapter states the same range.
+    version = tuple(int(x) for x in got["version"].split(".")[:2])
+    assert got["supported"] == [[0, 18], [0, 19]] and (0, 18) <= version < (0, 19)
+    assert fig.stat().st_size > 10_000  # motulator's plot of the adapter run
+    # The references motulator's control system handed down: i_q* = T* / (1.5 p psi_f).
+    i_q_ref = np.array(got["i_q_ref"])
+    assert i_q_ref[0] == pytest.approx(1.75 / 1.05) and i_q_ref[-1] == pytest.approx(5 / 1.05)
+    motor = pf.MotorParams.paper()
+    step = float(np.flatnonzero(i_q_ref != i_q_ref[0])[0]) * TS
+    ours = pf.run(
+        pf.SimConfig(motor=motor, ts=TS, strategy="single", speed_loop="none",
+                     speed_divider=1, held_speed=True, w_m0=W_M, t_end=1000 * TS,
+                     i_q_ref=pf.Steps(i_q_ref[0], ((step - TS / 2, i_q_ref[-1]),)))
+    )  # fmt: skip
+    # ref.state[k] is the decision of k, applied during [k+1, k+2): u(k+1).
+    applied = np.concatenate([[0], got["state"][:-1]])
+    assert np.array_equal(applied, ours.state)
+    assert len(set(got["state"])) >= 6
+    np.testing.assert_allclose(got["i_q"], ours.i_q, rtol=0, atol=1e-8)
+    # Speed mode: motulator's speed controller brings the free motor to 50 rad/s.
+    assert abs(got["w_M_end"] - 50.0) < 1.0 and got["tau_ref_max"] > 1.0
+
+
+def test_the_adapters_import_no_private_motulator_module():
+    import ast
+
+    for path in sorted((ROOT / "python" / "pmsm_fcs" / "adapters").glob("motulator*.py")):
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            names = []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module] + [f"{node.module}.{a.name}" for a in node.names]
+            elif isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            for name in names:
+                if name.startswith("motulator"):
+                    parts = name.split(".")
+                    assert not any(p.startswith("_") for p in parts), (path.name, name)

@@ -36,14 +36,36 @@ from ..motors import to_motulator
 from ..switching import legs
 
 try:
-    from motulator.common.control._base import ControlSystem as _ControlSystem
-    from motulator.common.model._simulation import SolverCfg
+    # motulator's public modules only: its ``__init__`` exports, never ``_``-modules.
+    from motulator.common.control import ControlSystem as _ControlSystem
+    from motulator.common.model import SolverCfg
     from motulator.common.utils import abc2complex
     from motulator.drive import model as _model
 except ImportError as e:  # pragma: no cover - only where motulator is missing
     raise ImportError(
-        "pmsm_fcs.adapters.motulator needs motulator (Python >= 3.12): pip install motulator"
+        "pmsm_fcs.adapters.motulator needs motulator (Python >= 3.12): "
+        "pip install 'pmsm-fcs[motulator]'"
     ) from e
+
+#: The motulator versions this adapter is tested with: ``>= 0.18, < 0.19`` (the extra
+#: ``pmsm-fcs[motulator]`` pins the same range; CI installs and tests it).
+SUPPORTED = ((0, 18), (0, 19))
+
+
+def _version() -> tuple[int, ...]:
+    from importlib.metadata import version
+
+    text = version("motulator")
+    return tuple(int(x) for x in text.split(".")[:2] if x.isdigit())
+
+
+_found = _version()
+if not (SUPPORTED[0] <= _found < SUPPORTED[1]):  # pragma: no cover - pinned by the extra
+    raise ImportError(
+        f"motulator {'.'.join(map(str, _found))} is not supported by "
+        "pmsm_fcs.adapters.motulator: expected >= 0.18 and < 0.19 "
+        "(pip install 'pmsm-fcs[motulator]')"
+    )
 
 Reference = Union[float, Callable[[float], float]]
 
@@ -177,4 +199,14 @@ def simulate(
     return {k: v[:n] for k, v in res.items()}
 
 
-__all__ = ["MpcControl", "make_drive", "simulate"]
+from .motulator_control import FcsFeedback, FcsReferences, FcsVectorController  # noqa: E402
+
+__all__ = [
+    "SUPPORTED",
+    "FcsFeedback",
+    "FcsReferences",
+    "FcsVectorController",
+    "MpcControl",
+    "make_drive",
+    "simulate",
+]

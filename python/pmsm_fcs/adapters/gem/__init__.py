@@ -27,6 +27,7 @@ never imports ``gem_controllers``, so nothing needs patching.
 
 from __future__ import annotations
 
+from ..limits import ReferenceLimitWarning
 from .agent import Agent
 from .cascade import (
     SPEED_ENV_ID,
@@ -38,7 +39,6 @@ from .cascade import (
     make_torque_env,
 )
 from .env import CURRENT_LIMIT_FACTOR, ENV_ID, has_dead_time, make_env
-from .limits import ReferenceLimitWarning
 from .observe import Layout
 from .vector import VectorAgent, make_vec_env
 

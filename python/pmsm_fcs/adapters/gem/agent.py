@@ -7,7 +7,7 @@ from typing import Any, Optional
 from ...current_loop import CurrentLoop
 from ...errors import ParameterError
 from ...switching import to_binary
-from .limits import ReferenceLimit
+from ..limits import ReferenceLimit
 from .observe import Layout
 
 

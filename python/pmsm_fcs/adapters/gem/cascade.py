@@ -20,6 +20,7 @@ from typing import Any, Optional
 from ..._core import Eso, SpeedPi
 from ...errors import ParameterError
 from ...simulation.parts import DEFAULT_ALPHA, default_i_q_limit, mtpa_i_d
+from ..torque import current_for_torque
 from .agent import Agent
 from .env import _gem, common_kwargs, constant_references
 
@@ -78,23 +79,6 @@ def make_torque_env(
         kwargs["reference_generator"] = constant_references([("torque", float(torque_ref))], limits)
     kwargs.update(options)
     return _gem.make(TORQUE_ENV_ID, **kwargs)
-
-
-def current_for_torque(motor: Any, torque: float) -> tuple[float, float]:
-    """``(i_d*, i_q*)`` giving ``torque`` by eq. 3 on ``motor``, with ``i_d*`` at MTPA of
-    ``i_q*`` (0 for a non-salient motor): a fixed-point iteration on
-    ``i_q = T / (1.5 p (psi_f + (Ld - Lq) i_d))``, a contraction for the currents a drive
-    carries (it converges to rounding in a few steps; 50 bound it)."""
-    k = 1.5 * motor.p
-    i_q = torque / (k * motor.psi_f)
-    i_d = 0.0
-    for _ in range(50):
-        i_d = mtpa_i_d(motor, i_q)
-        nxt = torque / (k * (motor.psi_f + (motor.ld - motor.lq) * i_d))
-        if nxt == i_q:
-            break
-        i_q = nxt
-    return i_d, i_q
 
 
 class TorqueAgent(Agent):

@@ -10,8 +10,8 @@ import numpy as np
 
 from ...errors import ArrayShapeError, ParameterError
 from ...switching import to_binary
+from ..limits import ReferenceLimit
 from .env import make_env
-from .limits import ReferenceLimit
 from .observe import Layout
 
 try:
