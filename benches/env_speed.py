@@ -45,18 +45,21 @@ GOAL_RATE = 5_000_000
 GOAL_RATIO = 1000.0
 
 
-def median_rate(run: Callable[[], int], reps: int) -> float:
-    """Median of steps / second over ``reps`` calls of ``run`` (returns its steps)."""
+def median_rate(run: Callable[[], int], reps: int) -> tuple[float, float]:
+    """Medians of steps per second of wall time and per second of this process's CPU
+    time over ``reps`` calls of ``run`` (which returns its steps). On a shared machine
+    the CPU-time rate is what a core of one's own would give."""
     run()
-    rates = []
+    wall, cpu = [], []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         n = run()
-        rates.append(n / (time.perf_counter() - t0))
-    return statistics.median(rates)
+        wall.append(n / (time.perf_counter() - t0))
+        cpu.append(n / max(time.process_time() - c0, 1e-9))
+    return statistics.median(wall), statistics.median(cpu)
 
 
-def vector_rate(n: int, steps: int, reps: int) -> float:
+def vector_rate(n: int, steps: int, reps: int) -> tuple[float, float]:
     venv = gym.make_vec(ID, num_envs=n, vectorization_mode="vector_entry_point", **OPTIONS)
     venv.reset(seed=0)
     actions = np.random.default_rng(0).integers(0, 8, (steps, n))
@@ -69,7 +72,7 @@ def vector_rate(n: int, steps: int, reps: int) -> float:
     return median_rate(run, reps)
 
 
-def single_rate(steps: int, reps: int) -> float:
+def single_rate(steps: int, reps: int) -> tuple[float, float]:
     env = gym.make(ID, **OPTIONS)
     env.reset(seed=0)
     actions = np.random.default_rng(0).integers(0, 8, steps).tolist()
@@ -82,7 +85,7 @@ def single_rate(steps: int, reps: int) -> float:
     return median_rate(run, reps)
 
 
-def gem_rate(steps: int, reps: int) -> float:
+def gem_rate(steps: int, reps: int) -> tuple[float, float]:
     from pmsm_fcs.adapters import gem
 
     o = OPTIONS
@@ -117,29 +120,29 @@ def measure(reps: int, steps: int) -> dict[str, Any]:
 
 
 def report(r: dict[str, Any]) -> str:
-    gem_steps = r["gem"]
+    gem_wall, gem_cpu = r["gem"]
     lines = [
         f"{r['machine']}, {r['cpus']} CPUs, load average {r['load_average']:.1f}; "
         f"medians of {r['reps']} x {r['steps']} steps",
         "",
-        "| environment | drives | steps/s | vs GEM |",
-        "|---|---:|---:|---:|",
-        f"| GEM Finite-CC-PMSM-v0 | 1 | {gem_steps:,.0f} | 1 |",
-        f"| pmsm_fcs/CurrentControl-v0, gymnasium.make | 1 | {r['single']:,.0f} | "
-        f"{r['single'] / gem_steps:,.1f} |",
+        "| environment | drives | steps/s (wall) | vs GEM | steps per CPU-second | vs GEM |",
+        "|---|---:|---:|---:|---:|---:|",
     ]
-    for n, rate in r["vector"].items():
+    rows = [("GEM Finite-CC-PMSM-v0", 1, r["gem"])]
+    rows.append(("pmsm_fcs/CurrentControl-v0, gymnasium.make", 1, r["single"]))
+    rows += [("pmsm_fcs/CurrentControl-v0, make_vec", n, v) for n, v in r["vector"].items()]
+    for name, n, (wall, cpu) in rows:
         lines.append(
-            f"| pmsm_fcs/CurrentControl-v0, make_vec | {n} | {rate:,.0f} | "
-            f"{rate / gem_steps:,.0f} |"
+            f"| {name} | {n} | {wall:,.0f} | {wall / gem_wall:,.0f} | {cpu:,.0f} | "
+            f"{cpu / gem_cpu:,.0f} |"
         )
-    big = r["vector"][max(SIZES)]
-    verdict = big >= GOAL_RATE and big / gem_steps >= GOAL_RATIO
-    lines += [
-        "",
-        f"goal at {max(SIZES)} drives: >= {GOAL_RATE:,} steps/s and >= {GOAL_RATIO:,.0f} x GEM: "
-        + ("met" if verdict else "NOT met"),
-    ]
+    wall, cpu = r["vector"][max(SIZES)]
+    for label, rate, ref in (("wall", wall, gem_wall), ("CPU", cpu, gem_cpu)):
+        met = rate >= GOAL_RATE and rate / ref >= GOAL_RATIO
+        lines.append(
+            f"goal at {max(SIZES)} drives ({label} time): >= {GOAL_RATE:,} steps/s and "
+            f">= {GOAL_RATIO:,.0f} x GEM: " + ("met" if met else "NOT met")
+        )
     return "\n".join(lines)
 
 

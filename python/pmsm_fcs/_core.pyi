@@ -19,6 +19,7 @@ DEFAULT_COST: str
 DEFAULT_IM_COST: str
 DEFAULT_NODE_BUDGET: int
 __all__ = [
+    "CurrentEnvs",
     "COSTS",
     "DEFAULT_COST",
     "DEFAULT_IM_COST",
@@ -335,3 +336,28 @@ def _build_info() -> dict[str, Any]: ...
 def simd_levels() -> list[str]: ...
 def simd_level() -> str: ...
 def set_simd_level(level: str) -> str: ...
+
+# The environments of pmsm_fcs.envs, N drives stepped in one call.
+@final
+class CurrentEnvs:
+    def __new__(
+        cls,
+        motor: Any,
+        ts: float,
+        w_m: float,
+        i_d_ref: Optional[float],
+        i_q_ref: Optional[float],
+        ref_limit: float,
+        random_start: bool,
+        max_steps: int,
+        cost: str,
+        lambda_sw: float,
+        current_limit: float,
+        num_envs: int,
+    ) -> CurrentEnvs: ...
+    @property
+    def num_envs(self) -> int: ...
+    def reset(
+        self, seeds: Optional[Sequence[int]] = None, mask: Optional[Sequence[bool]] = None
+    ) -> tuple[npt.NDArray[Any], ...]: ...
+    def step(self, actions: npt.NDArray[np.integer[Any]]) -> tuple[npt.NDArray[Any], ...]: ...
