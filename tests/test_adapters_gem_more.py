@@ -49,7 +49,7 @@ def _i_sq(layout, state):
 
 
 def test_vector_agent_decides_every_drive_in_one_call_as_lone_agents_do():
-    n, steps = 3, 400
+    n, steps = 3, 300
     ctrl = Counting(pf.Controller(MOTOR, ts=TS, strategy="single"))
     venv = gem.make_vec_env(MOTOR, TS, n, w_m=W_M, i_d_ref=0.0, i_q_ref=4.76)
     agent = gem.VectorAgent(ctrl, venv)
@@ -73,7 +73,7 @@ def test_vector_agent_decides_every_drive_in_one_call_as_lone_agents_do():
     # lone agent's run exactly, and tracks the reference.
     for b in range(n):
         assert np.array_equal(batched[:, b], np.array(alone))
-    assert abs(np.mean(batched[200:, 0]) - 4.76) < 0.1
+    assert abs(np.mean(batched[150:, 0]) - 4.76) < 0.1
 
 
 def test_vector_agent_restarts_finished_drives_from_v0():
@@ -140,19 +140,26 @@ def test_a_reference_beyond_the_limit_warns_once_and_saturates():
         assert agent.last_decision.cost == cost
 
 
+def _trace(env, agent, name, steps):
+    """``steps`` periods of ``agent`` in ``env`` from a reset: state ``name`` [SI] after
+    each, and the last observation; the episode must not end."""
+    system = env.unwrapped.physical_system
+    j = list(system.state_names).index(name)
+    obs, _ = env.reset(seed=0)
+    agent.reset()
+    values = []
+    for _ in range(steps):
+        obs, _, term, _, _ = env.step(agent.act(obs))
+        assert not term
+        values.append(obs[0][j] * system.limits[j])
+    return np.array(values), obs
+
+
 def test_torque_agent_tracks_gems_torque_reference():
     env = gem.make_torque_env(MOTOR, TS, w_m=W_M, torque_ref=5.0)
     agent = gem.TorqueAgent(pf.Controller(MOTOR, ts=TS, strategy="single"), env)
-    system = env.unwrapped.physical_system
-    j = list(system.state_names).index("torque")
-    obs, _ = env.reset(seed=0)
-    agent.reset()
-    torque = []
-    for _ in range(1500):
-        obs, _, term, _, _ = env.step(agent.act(obs))
-        assert not term
-        torque.append(obs[0][j] * system.limits[j])
-    assert abs(np.mean(torque[500:]) - 5.0) < 0.1
+    torque, obs = _trace(env, agent, "torque", 1200)
+    assert abs(np.mean(torque[400:]) - 5.0) < 0.1
     # Too much torque for the current limit: warned, saturated.
     with pytest.warns(gem.ReferenceLimitWarning, match="i_q_ref"):
         gem.TorqueAgent(agent.controller, env, torque_ref=20.0).act(obs)
@@ -172,16 +179,8 @@ def test_speed_agent_brings_gems_free_motor_to_the_speed_reference():
     env = gem.make_speed_env(MOTOR, TS, w_ref=50.0)
     agent = gem.SpeedAgent(pf.Controller(MOTOR, ts=TS, strategy="single"), env)
     assert agent.immediate  # GEM's speed env runs without its dead-time wrapper
-    system = env.unwrapped.physical_system
-    j = list(system.state_names).index("omega")
-    obs, _ = env.reset(seed=0)
-    agent.reset()
-    w = []
-    for _ in range(2500):
-        obs, _, term, _, _ = env.step(agent.act(obs))
-        assert not term
-        w.append(obs[0][j] * system.limits[j])
-    assert abs(np.mean(w[2000:]) - 50.0) < 1.0 and max(w) < 55.0
+    w, _ = _trace(env, agent, "omega", 2000)
+    assert abs(np.mean(w[1700:]) - 50.0) < 1.0 and max(w) < 55.0 and w[300] < 20.0
     eso = pf.Eso.from_bandwidth(MOTOR, 10 * TS, 5 * 2 * math.pi * 20, 2 * math.pi * 20)
     assert gem.SpeedAgent(agent.controller, env, speed_loop=eso).speed_loop is eso
     with pytest.raises(pf.ParameterError, match="speed_loop = "):
