@@ -167,8 +167,16 @@ def test_bad_options_and_actions_get_the_projects_errors():
     env.reset(seed=0)
     with pytest.raises(pf.StateIndexError, match="action = 8"):
         env.unwrapped.step(8)
+    with pytest.raises(pf.ParameterError, match="options = "):
+        env.reset(options={"speed": 1.0})
     with pytest.raises(pf.ParameterError, match="num_envs = 0"):
         gym.make_vec(ID, num_envs=0, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec(ID, num_envs=2)  # gymnasium's default mode is the native env here
+    assert isinstance(venv, pe.CurrentControlVectorEnv)
+    with pytest.raises(pf.ParameterError, match=r"seed = \[1, 2\]"):
+        venv.reset(seed=[1, 2])
+    with pytest.raises(pf.ParameterError, match="options = "):
+        venv.reset(options={"speed": 1.0})
 
 
 def test_make_vec_gives_the_native_vector_env_equal_to_lone_drives():

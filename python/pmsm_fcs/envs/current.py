@@ -11,6 +11,7 @@ from typing import Any, Optional
 
 import numpy as np
 
+from ..errors import ParameterError
 from ..switching import _index
 from .options import FIELDS, EnvOptions, drive_seeds, gym
 
@@ -54,7 +55,7 @@ class CurrentControlEnv(gym.Env):  # type: ignore[misc]
         ``u(0) = V0``) or, with ``random_start=True``, from a drawn angle and currents."""
         super().reset(seed=seed)
         if options:
-            raise gym.error.Error(f"options = {options!r} is not allowed: expected None")
+            raise ParameterError(f"options = {options!r} is not allowed: expected None or {{}}")
         return self._obs(self._envs.reset(drive_seeds(self.np_random, 1))), {}
 
     def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
