@@ -19,6 +19,7 @@ SUBCOMMANDS = (
     ("pmsm_fcs.cli.reproduce", "reproduce"),
     ("pmsm_fcs.cli.simulate", "simulate"),
     ("pmsm_fcs.bench", "bench"),
+    ("pmsm_fcs.cli.fmu", "export-fmu"),
 )
 
 
