@@ -12,6 +12,8 @@ PY=${PYTHON:-python3}
 . .venv/bin/activate
 export PYO3_PYTHON="$PWD/.venv/bin/python"
 python -m pip install -q --upgrade pip
+# The FMU binary (pmsm-fcs export-fmu, tests/test_fmu.py), built before the install.
+bash scripts/build_fmu.sh
 python -m pip install -q -e ".[test]"
 
 echo "== cargo fmt / clippy"
@@ -31,3 +33,5 @@ echo "== stubs match the compiled module"
 python -m mypy.stubtest pmsm_fcs._core
 echo "== pytest"
 python -m pytest "$@"
+echo "== documentation site (warnings are errors)"
+bash scripts/docs.sh

@@ -9,6 +9,8 @@ PY=${PYTHON:-python3}
 if [ -x .venv/bin/maturin ]; then MATURIN=.venv/bin/maturin; else
   "$PY" -m venv .venv && .venv/bin/pip install -q maturin && MATURIN=.venv/bin/maturin; fi
 rm -rf dist
+# The FMU binary, which the wheel ships ([tool.maturin] include).
+bash scripts/build_fmu.sh
 "$MATURIN" build --release --out dist -q
 ls -l dist
 WORK=$(mktemp -d)
@@ -34,4 +36,18 @@ echo "== pmsm-fcs simulate --motor ... --out run.csv --plot run.svg"
 test -s "$WORK/run.json" && grep -q "<svg" "$WORK/run.svg"
 "$WORK/venv/bin/python" -m pip install -q pandas
 "$WORK/venv/bin/python" -c "import pandas as pd, sys; d = pd.read_csv(sys.argv[1]); assert d.columns[1] == 'i_d [A]' and len(d) == 6667, d.columns; print('run.csv:', d.shape)" "$WORK/run.csv"
+echo "== pmsm-fcs export-fmu (from the wheel alone: its binary, no compiler)"
+"$WORK/venv/bin/pmsm-fcs" export-fmu "$WORK/controller.fmu" --strategy sphere --horizon 5
+"$WORK/venv/bin/python" -m pip install -q "fmpy>=0.3.20"
+"$WORK/venv/bin/python" - "$WORK/controller.fmu" <<'PY'
+import sys
+from fmpy import simulate_fmu
+from fmpy.validation import validate_fmu
+problems = validate_fmu(sys.argv[1])
+assert not problems, problems
+r = simulate_fmu(sys.argv[1], stop_time=3e-3, step_size=30e-6, output_interval=30e-6,
+                 input=None, start_values={"state0": 4}, output=["state", "cost"])
+assert r["state"][0] == 4 and len(set(r["state"])) > 1, r["state"][:10]
+print("FMU from the wheel: valid, stepped", len(r), "periods")
+PY
 echo "wheel check: OK"

@@ -83,9 +83,16 @@ def read_table(binary: Path) -> Table:
     while p := lib.pmsm_fcs_fmu_variable(len(variables)):
         v = p.contents
         variables.append(
-            Variable(len(variables), _text(v.name), _TYPES[v.type], _text(v.causality),
-                     _text(v.variability), _text(v.declared_type), _text(v.unit),
-                     _text(v.description))  # fmt: skip
+            Variable(
+                len(variables),
+                _text(v.name),
+                _TYPES[v.type],
+                _text(v.causality),
+                _text(v.variability),
+                _text(v.declared_type),
+                _text(v.unit),
+                _text(v.description),
+            )  # fmt: skip
         )
     enums, descriptions = {}, {}
     while p := lib.pmsm_fcs_fmu_type(len(enums)):
