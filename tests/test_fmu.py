@@ -9,6 +9,7 @@ import ctypes
 import math
 import subprocess
 import zipfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -27,6 +28,7 @@ import pmsm_fcs as pf
 from pmsm_fcs.cli import main
 from pmsm_fcs.fmu import export_fmu
 
+ROOT = Path(__file__).resolve().parents[1]
 PAPER = pf.MotorParams.paper()
 TS = 30e-6
 #: Every strategy, with the options that change the path through the C wrapper: sphere
@@ -99,16 +101,17 @@ def test_fmpy_validates(fmus):
 
 
 def _i_q_ref(k: int) -> float:
-    """Steps, and one reference past the limit (12 A > i_max = 10 A) for `limited`."""
+    """Steps, and a reference past the limit (12 A > i_max = 10 A)."""
     return 2.0 if k < 150 else (7.0 if k < 300 else (12.0 if k < 360 else -5.0))
 
 
-@pytest.mark.parametrize("name", CONFIGS)
-def test_closed_loop_matches_controller_bit_for_bit(fmus, name):
-    s = Slave(fmus[name])
+def closed_loop(path, opts: dict, periods: int) -> list:
+    """The FMU at ``path`` and ``pf.Controller(**opts)`` on the same measurements of a plant
+    the FMU drives; asserts every decision equal; the (state, flags) of each period."""
+    s = Slave(path)
     s.start()
     fmu, vr = s.fmu, s.vr
-    ctrl = pf.Controller(PAPER, ts=TS, **CONFIGS[name])
+    ctrl = pf.Controller(PAPER, ts=TS, **opts)
     plant = pf.Plant(PAPER, held_speed=True)
     plant.reset(0.0, 0.0, 2 * math.pi * 1000 / 60, 0.0)
     outs_i = [vr[n] for n in ("state", "s_a", "s_b", "s_c")]
@@ -116,8 +119,10 @@ def test_closed_loop_matches_controller_bit_for_bit(fmus, name):
     ins = [vr[n] for n in ("i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref")]
     assert fmu.getInteger(outs_i) == [4, 0, 1, 1]  # state0 = V4 (0, 1, 1) before a step
     previous, seen = None, []
-    for k in range(420):
+    for k in range(periods):
         u_k = fmu.getInteger([vr["state"]])[0]  # applied during [t_k, t_k+1)
+        if k == 380:  # a current past the limit (10 A), as after a fault: `limited`
+            plant.reset(0.0, 13.0, float(plant.state.w_m[0]), float(plant.state.theta_e[0]))
         x = plant.state
         theta = float("nan") if k == 200 else float(x.theta_e[0])  # one bad measurement
         meas = (float(x.i_d[0]), float(x.i_q[0]), theta, PAPER.p * float(x.w_m[0]), 0.0,
@@ -134,13 +139,43 @@ def test_closed_loop_matches_controller_bit_for_bit(fmus, name):
         assert flags == (d.limited, d.fault, d.budget_hit), k
         seen.append((state, flags))
         plant.step_state(np.array([u_k], dtype=np.uint8), TS)
+    fmu.terminate()
+    fmu.freeInstance()
+    return seen
+
+
+@pytest.mark.parametrize("name", CONFIGS)
+def test_closed_loop_matches_controller_bit_for_bit(fmus, name):
+    seen = closed_loop(fmus[name], CONFIGS[name], 420)
     states = {s for s, _ in seen}
     assert len(states) >= 4, states  # the loop really switched
+    assert any(f[0] for _, f in seen)  # 13 A at period 380: every candidate past the limit
     assert any(f[1] for _, f in seen)  # the bad measurement gave a fault decision
     if name == "sphere-8-budget":
         assert any(f[2] for _, f in seen)
-    fmu.terminate()
-    fmu.freeInstance()
+
+
+def test_rebuilt_from_its_sources_it_decides_the_same(fmus, tmp_path):
+    """What the FMU's documentation says a rebuild needs is enough: its sources/ and the C
+    API's static library (built by scripts/build_fmu.sh before the install) give a binary
+    that passes the closed loop."""
+    lib = ROOT / "target" / "release" / "libpmsm_fcs_capi.a"
+    assert lib.is_file(), "scripts/build_fmu.sh builds it"
+    unzipped = tmp_path / "fmu"
+    with zipfile.ZipFile(fmus["sphere-6"]) as z:
+        z.extractall(unzipped)
+    binary = unzipped / "binaries" / "linux64" / "pmsm_fcs_fmu.so"
+    binary.unlink()
+    build = subprocess.run(["sh", str(unzipped / "sources" / "build.sh"), str(lib), str(binary)],
+                           capture_output=True, text=True)  # fmt: skip
+    assert build.returncode == 0 and binary.is_file(), build.stderr
+    rebuilt = tmp_path / "rebuilt.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for f in sorted(unzipped.rglob("*")):
+            if f.is_file():
+                z.write(f, f.relative_to(unzipped).as_posix())
+    assert validate_fmu(str(rebuilt)) == []
+    assert len({s for s, _ in closed_loop(rebuilt, CONFIGS["sphere-6"], 160)}) >= 4
 
 
 def _error(s: Slave, call, *args) -> str:
@@ -206,7 +241,7 @@ def test_binary_needs_no_python(fmus):
 
 def test_cli_export(tmp_path, capsys):
     out = tmp_path / "servo.fmu"
-    motor = "examples/motors/servo_2p2nm.toml"
+    motor = str(ROOT / "examples" / "motors" / "servo_2p2nm.toml")
     rc = main(["export-fmu", str(out), "--strategy", "bnb", "--horizon", "3", "--ts", "50e-6",
                "--motor", motor, "--state0", "7"])  # fmt: skip
     assert rc == 0 and out.is_file(), capsys.readouterr().err
