@@ -144,6 +144,7 @@ def closed_loop(path, opts: dict, periods: int) -> list:
     return seen
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CONFIGS)
 def test_closed_loop_matches_controller_bit_for_bit(fmus, name):
     seen = closed_loop(fmus[name], CONFIGS[name], 420)
@@ -155,6 +156,7 @@ def test_closed_loop_matches_controller_bit_for_bit(fmus, name):
         assert any(f[2] for _, f in seen)
 
 
+@pytest.mark.slow
 def test_rebuilt_from_its_sources_it_decides_the_same(fmus, tmp_path):
     """What the FMU's documentation says a rebuild needs is enough: its sources/ and the C
     API's static library (built by scripts/build_fmu.sh before the install) give a binary
