@@ -17,15 +17,14 @@ from __future__ import annotations
 
 import os
 import re
-import shutil
+import sys
 import tempfile
 from pathlib import Path
 
 import pmsm_fcs
 
-DOCS = Path(__file__).resolve().parent
-ROOT = DOCS.parent
-GENERATED = DOCS / "_generated"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from sitegen import write_gallery_sources, write_landing  # noqa: E402
 
 project = "pmsm-fcs"
 author = "the pmsm-fcs authors"
@@ -52,76 +51,6 @@ napoleon_use_ivar = True
 autodoc_member_order = "bysource"
 autodoc_default_options = {"members": True, "undoc-members": False}
 nitpicky = False
-
-#: README sections on the landing page, by the start of their heading (case ignored).
-LANDING = ("Two commands on a fresh machine", "The yardstick", "The regime map")
-
-
-def _readme_sections(text: str) -> dict[str, str]:
-    """The ``## `` sections of a Markdown text (outside code fences), by heading."""
-    sections: dict[str, list[str]] = {}
-    current, fence = None, False
-    for line in text.splitlines():
-        if line.startswith("```"):
-            fence = not fence
-        if not fence and line.startswith("## "):
-            current = line[3:].strip()
-            sections[current] = []
-        if current is not None:
-            sections[current].append(line)
-    return {k: "\n".join(v) for k, v in sections.items()}
-
-
-def _site_links(text: str) -> str:
-    """README links made valid on the site: ``docs/x.md`` is a page here; another file of
-    the repository is named, not linked (the site has no copy of it)."""
-    text = re.sub(r"\]\(docs/([^)#]+\.md)(#[^)]*)?\)", r"](\1\2)", text)
-    return re.sub(r"\[([^\]]+)\]\((?!https?://|[\w-]+\.md|#)([^)]+)\)", r"\1 (`\2`)", text)
-
-
-def write_landing() -> None:
-    sections = _readme_sections((ROOT / "README.md").read_text(encoding="utf-8"))
-    parts = []
-    for wanted in LANDING:
-        for heading, body in sections.items():
-            if heading.lower().startswith(wanted.lower()):
-                parts.append(_site_links(body))
-                break
-    GENERATED.mkdir(exist_ok=True)
-    (GENERATED / "landing.md").write_text("\n\n".join(parts) + "\n", encoding="utf-8")
-
-
-def _gallery_copy(src: Path, dst: Path) -> None:
-    """``src`` with a reST title from its docstring's first line (sphinx-gallery's need)."""
-    text = src.read_text(encoding="utf-8")
-    m = re.match(r'\s*"""(.*?)\n(.*?)"""', text, re.S)
-    if m is None:
-        raise ValueError(f"{src}: an example needs a module docstring")
-    first, rest = m.group(1).strip(), m.group(2)
-    if rest.lstrip().startswith("=="):  # already titled
-        shutil.copyfile(src, dst)
-        return
-    title = first.rstrip(".")
-    body = f'"""\n{title}\n{"=" * len(title)}\n{rest}"""' + text[m.end() :]
-    dst.write_text(body, encoding="utf-8")
-
-
-def write_gallery_sources() -> str:
-    """The gallery's sources: ``examples/*.py``, and ``examples/fmu/*.py`` as a subsection."""
-    top = GENERATED / "gallery_src"
-    shutil.rmtree(top, ignore_errors=True)
-    for sub, header in (
-        ("", "Examples\n========\n\nThe scripts of ``examples/``, run as the documentation "
-         "is built; each one also runs alone with ``python``."),
-        ("fmu", "The FMU\n-------\n\nThe controller as an FMI 2.0 co-simulation FMU "
-         "(``pmsm-fcs export-fmu``; ``examples/fmu/README.md`` for Simulink and OpenModelica)."),
-    ):  # fmt: skip
-        dst = top / sub
-        dst.mkdir(parents=True)
-        (dst / "GALLERY_HEADER.rst").write_text(header + "\n", encoding="utf-8")
-        for script in sorted((ROOT / "examples" / sub).glob("*.py")):
-            _gallery_copy(script, dst / script.name)
-    return str(top)
 
 
 def _absolute_values(app, what, name, obj, options, lines) -> None:

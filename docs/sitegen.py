@@ -1,0 +1,97 @@
+"""What docs/conf.py generates before Sphinx reads the sources: the landing page's README
+sections (``_generated/landing.md``) and the gallery's copies of the examples
+(``_generated/gallery_src``). Plain functions, so that tests/test_docs_site.py checks them."""
+
+from __future__ import annotations
+
+import re
+import shutil
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+ROOT = DOCS.parent
+GENERATED = DOCS / "_generated"
+
+#: README sections on the landing page, by the start of their heading (``##`` or ``###``,
+#: case ignored), in this order; the first heading that matches each is taken.
+LANDING = ("Two commands on a fresh machine", "The yardstick", "Against FOC",
+           "The regime map")  # fmt: skip
+
+
+def _readme_sections(text: str) -> list[tuple[str, str]]:
+    """The ``##`` and ``###`` sections of a Markdown text (headings outside code fences),
+    each up to the next heading of its level or above: (heading, text) in order."""
+    lines = text.splitlines()
+    heads, fence = [], False
+    for i, line in enumerate(lines):
+        if line.startswith("```"):
+            fence = not fence
+        m = None if fence else re.match(r"(#{2,3}) (.+)", line)
+        if m:
+            heads.append((i, len(m.group(1)), m.group(2).strip()))
+    out = []
+    for n, (i, level, heading) in enumerate(heads):
+        end = next((j for j, lv, _ in heads[n + 1 :] if lv <= level), len(lines))
+        body = lines[i:end]
+        if level == 3:  # on the landing page every section is a section of its own
+            body = [body[0][1:], *body[1:]]
+        out.append((heading, "\n".join(body)))
+    return out
+
+
+def _site_links(text: str) -> str:
+    """README links made valid on the site: ``docs/x.md`` is a page here; another file of
+    the repository is named, not linked (the site has no copy of it)."""
+    text = re.sub(r"\]\(docs/([^)#]+\.md)(#[^)]*)?\)", r"](\1\2)", text)
+    return re.sub(r"\[([^\]]+)\]\((?!https?://|[\w-]+\.md|#)([^)]+)\)", r"\1 (`\2`)", text)
+
+
+def landing(readme: str) -> str:
+    """The landing page's Markdown: the :data:`LANDING` sections of ``readme`` that exist."""
+    sections = _readme_sections(readme)
+    parts = []
+    for wanted in LANDING:
+        for heading, body in sections:
+            if heading.lower().startswith(wanted.lower()):
+                parts.append(_site_links(body))
+                break
+    return "\n\n".join(parts) + "\n"
+
+
+def write_landing() -> None:
+    GENERATED.mkdir(exist_ok=True)
+    text = landing((ROOT / "README.md").read_text(encoding="utf-8"))
+    (GENERATED / "landing.md").write_text(text, encoding="utf-8")
+
+
+def _gallery_copy(src: Path, dst: Path) -> None:
+    """``src`` with a reST title from its docstring's first line (sphinx-gallery's need)."""
+    text = src.read_text(encoding="utf-8")
+    m = re.match(r'\s*"""(.*?)\n(.*?)"""', text, re.S)
+    if m is None:
+        raise ValueError(f"{src}: an example needs a module docstring")
+    first, rest = m.group(1).strip(), m.group(2)
+    if rest.lstrip().startswith("=="):  # already titled
+        shutil.copyfile(src, dst)
+        return
+    title = first.rstrip(".")
+    body = f'"""\n{title}\n{"=" * len(title)}\n{rest}"""' + text[m.end() :]
+    dst.write_text(body, encoding="utf-8")
+
+
+def write_gallery_sources() -> str:
+    """The gallery's sources: ``examples/*.py``, and ``examples/fmu/*.py`` as a subsection."""
+    top = GENERATED / "gallery_src"
+    shutil.rmtree(top, ignore_errors=True)
+    for sub, header in (
+        ("", "Examples\n========\n\nThe scripts of ``examples/``, run as the documentation "
+         "is built; each one also runs alone with ``python``."),
+        ("fmu", "The FMU\n-------\n\nThe controller as an FMI 2.0 co-simulation FMU "
+         "(``pmsm-fcs export-fmu``; ``examples/fmu/README.md`` for Simulink and OpenModelica)."),
+    ):  # fmt: skip
+        dst = top / sub
+        dst.mkdir(parents=True)
+        (dst / "GALLERY_HEADER.rst").write_text(header + "\n", encoding="utf-8")
+        for script in sorted((ROOT / "examples" / sub).glob("*.py")):
+            _gallery_copy(script, dst / script.name)
+    return str(top)
