@@ -46,7 +46,7 @@ CONFIGS = {
 class Slave:
     """An instantiated FMU (fmpy's FMU2Slave) whose logged messages are kept."""
 
-    def __init__(self, path, guid=None):
+    def __init__(self, path, guid=None, unzipped=None):
         self.md = read_model_description(str(path))
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.messages: list[str] = []
@@ -62,7 +62,8 @@ class Slave:
         self.callbacks.logger = fmi2CallbackLoggerTYPE(logger)
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(libc.calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(libc.free)
-        self.fmu = FMU2Slave(guid=guid or self.md.guid, unzipDirectory=extract(str(path)),
+        unzipped = unzipped or extract(str(path))
+        self.fmu = FMU2Slave(guid=guid or self.md.guid, unzipDirectory=str(unzipped),
                              modelIdentifier=self.md.coSimulation.modelIdentifier,
                              instanceName="ctrl")  # fmt: skip
 
@@ -227,6 +228,24 @@ def test_misuse_gives_an_error_status_and_a_message(fmus):
     with pytest.raises(Exception, match="instantiate"):
         other.fmu.instantiate(callbacks=other.callbacks)
     assert "fmuGUID" in other.last()
+
+
+def test_edited_resources_are_refused_with_a_message(fmus, tmp_path):
+    """resources/parameters.txt carries the export's values: a broken one is named."""
+    with zipfile.ZipFile(fmus["im-3"]) as z:
+        z.extractall(tmp_path)
+    params = tmp_path / "resources" / "parameters.txt"
+    text = params.read_text()
+    params.write_text(text.replace("motor.p = 4", "motor.p = -3"))
+    s = Slave(fmus["im-3"], unzipped=tmp_path)
+    s.instantiate()
+    assert "motor.p = -3 is not allowed" in _error(s, s.fmu.exitInitializationMode)
+    s.fmu.freeInstance()
+    params.write_text(text.replace("motor.ld = 0.0085\n", ""))
+    s = Slave(fmus["im-3"], unzipped=tmp_path)
+    with pytest.raises(Exception, match="instantiate"):
+        s.fmu.instantiate(callbacks=s.callbacks)
+    assert "names no value for parameter motor.ld" in s.last()
 
 
 def test_binary_needs_no_python(fmus):

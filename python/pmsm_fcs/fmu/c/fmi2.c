@@ -81,7 +81,8 @@ static int check_access(Instance *in, const char *fn, fmi2ValueReference vr, uin
     uint32_t base = var->type == FMU_ENUMERATION ? FMU_INTEGER : var->type;
     if (base != type) {
         fmu_fail(in, "%s: value reference %u (%s) is not allowed: it is %s %s", fn, (unsigned)vr,
-             var->name, var->type == FMU_INTEGER ? "an" : "a", TYPE_NAMES[var->type]);
+             var->name, strchr("RB", TYPE_NAMES[var->type][0]) ? "a" : "an",
+             TYPE_NAMES[var->type]);
         return -1;
     }
     if (!set) return 0;
@@ -194,6 +195,14 @@ fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t 
 
 fmi2Status fmu_build_controller(Instance *in) {
     const double *v = in->v;
+    /* resources/parameters.txt may have been edited: an integer parameter must be one. */
+    for (uint32_t vr = 0; vr < FMU_N_VARIABLES; vr++) {
+        const PmsmFcsFmuVariable *var = pmsm_fcs_fmu_variable(vr);
+        int integer = var->type != FMU_REAL && strcmp(var->causality, "parameter") == 0;
+        if (integer && !(v[vr] >= 0 && v[vr] <= 2147483647.0 && v[vr] == floor(v[vr])))
+            return fmu_fail(in, "fmi2ExitInitializationMode: %s = %g is not allowed: expected "
+                            "an integer from 0 to 2147483647", var->name, v[vr]);
+    }
     PmsmFcsMotorParams m = {v[VR_RS], v[VR_LD], v[VR_LQ], v[VR_PSI_F], (uint32_t)v[VR_P],
                             v[VR_J], v[VR_B], v[VR_VDC], v[VR_I_MAX]};
     PmsmFcsConfig cfg;
