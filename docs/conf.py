@@ -2,15 +2,15 @@
 ``docs/_build/html``, warnings as errors).
 
 - The Markdown of ``docs/`` through myst-parser, as it is in the repository.
-- The landing page (``index.md``) includes sections of ``README.md`` cut out here
-  (:data:`LANDING`): the two commands, and the yardstick's answer and the regime map once
-  the README has them (a section the README does not have yet is left out, with no warning),
-  so the site's front page is the README's, never a copy kept in sync by hand.
+- The landing page (``index.md``) includes sections of ``README.md`` cut out by
+  ``sitegen.py`` (``sitegen.LANDING``): the two commands, and the yardstick's answer and
+  the regime map once the README has them (a section the README does not have yet is left
+  out, with no warning), so the front page is the README's, not a copy kept by hand.
 - The API reference (``api.rst``) by autodoc from the docstrings (numpydoc, through
   napoleon); the compiled ``pmsm_fcs._core`` gives its own signatures.
 - The gallery by sphinx-gallery, running ``examples/`` and ``examples/fmu/`` (copies made
-  here with a title taken from each script's first docstring line; the scripts stay plain
-  scripts). ``motulator_drive.py`` needs Python >= 3.12 and motulator: shown, not run.
+  by ``sitegen.py`` with a title from each script's first docstring line; the scripts stay
+  plain scripts). ``motulator_drive.py`` needs Python >= 3.12 and motulator: shown, not run.
 """
 
 from __future__ import annotations
