@@ -107,35 +107,22 @@ static int check_access(Instance *in, const char *fn, fmi2ValueReference vr, uin
     if (nvr > 0 && (vr == NULL || value == NULL))                                           \
         return fmu_fail(in, fn ": vr or value is NULL with nvr = %zu", nvr);
 
-fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                       fmi2Real value[]) {
-    CHECK_ARRAYS("fmi2GetReal")
-    for (size_t i = 0; i < nvr; i++) {
-        if (check_access(in, "fmi2GetReal", vr[i], FMU_REAL, 0)) return fmi2Error;
-        value[i] = in->v[vr[i]];
+/* The getters of the three types this FMU has; each value is kept as a double. */
+#define AS_REAL(x) (x)
+#define AS_INTEGER(x) ((fmi2Integer)(x))
+#define AS_BOOLEAN(x) ((x) != 0.0 ? fmi2True : fmi2False)
+#define GETTER(fn, T, base, convert)                                                        \
+    fmi2Status fn(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, T value[]) {  \
+        CHECK_ARRAYS(#fn)                                                                   \
+        for (size_t i = 0; i < nvr; i++) {                                                  \
+            if (check_access(in, #fn, vr[i], base, 0)) return fmi2Error;                    \
+            value[i] = convert(in->v[vr[i]]);                                               \
+        }                                                                                   \
+        return fmi2OK;                                                                      \
     }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Integer value[]) {
-    CHECK_ARRAYS("fmi2GetInteger")
-    for (size_t i = 0; i < nvr; i++) {
-        if (check_access(in, "fmi2GetInteger", vr[i], FMU_INTEGER, 0)) return fmi2Error;
-        value[i] = (fmi2Integer)in->v[vr[i]];
-    }
-    return fmi2OK;
-}
-
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
-                          fmi2Boolean value[]) {
-    CHECK_ARRAYS("fmi2GetBoolean")
-    for (size_t i = 0; i < nvr; i++) {
-        if (check_access(in, "fmi2GetBoolean", vr[i], FMU_BOOLEAN, 0)) return fmi2Error;
-        value[i] = in->v[vr[i]] != 0.0 ? fmi2True : fmi2False;
-    }
-    return fmi2OK;
-}
+GETTER(fmi2GetReal, fmi2Real, FMU_REAL, AS_REAL)
+GETTER(fmi2GetInteger, fmi2Integer, FMU_INTEGER, AS_INTEGER)
+GETTER(fmi2GetBoolean, fmi2Boolean, FMU_BOOLEAN, AS_BOOLEAN)
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                          fmi2String value[]) {
