@@ -417,41 +417,100 @@ def test_reproduce_on_a_dask_cluster_gives_the_same_report_numbers(quick1, tmp_p
 VOLATILE = {"elapsed_s", "version", "executor", "engine"}
 
 
-def _numbers(doc, path=""):
-    """Every leaf of a results.json document by its path, volatile keys left out."""
-    if isinstance(doc, dict):
-        for key, value in doc.items():
-            if key not in VOLATILE:
-                yield from _numbers(value, f"{path}/{key}")
-    elif isinstance(doc, list):
-        for i, value in enumerate(doc):
-            yield from _numbers(value, f"{path}[{i}]")
-    else:
-        yield path, doc
+#: Tolerance of a float of results.json against the fixture. The simulation is Rust's and
+#: bit-exact on any CPU (tests/test_simd.py checks every vector level against the baseline),
+#: but every number here passes through numpy after it (FFTs, means, standard deviations,
+#: fits), whose kernels are picked by CPU (SSE, AVX2, AVX-512; OpenBLAS likewise) and round
+#: differently: measured between AVX-512, AVX2 and the Sandybridge/SSE baseline
+#: (NPY_DISABLE_CPU_FEATURES, OPENBLAS_CORETYPE), 2,298 of the quick run's ~38,700 numbers
+#: differ, by at most 1.6e-14 of max(|value|, 1). The unit of comparison is
+#: max(|value|, 1) because the metrics are in units where the drive's quantities are of
+#: order 1 or more (%, rpm, N m, Hz, A): a float below 1 is a spread or a difference of such
+#: values (a standard deviation across sub-windows, a relative scatter, ``worse_by``) and
+#: carries their rounding, not its own. 1e-12 is 60 times the measured worst and some 4,500
+#: ulps, far below any change of behaviour (one different decision moves a metric by more
+#: than 1e-9).
+FLOAT_TOLERANCE = 1e-12
+
+
+def _fixture_mismatches(expected, got, path=""):
+    """Where ``got`` departs from ``expected`` on the keys and list entries ``expected`` has
+    (later versions add keys and entries): the structure (keys, kinds) and every string,
+    bool, None and integer exactly (counts are the Rust engine's, the same on any CPU);
+    floats within :data:`FLOAT_TOLERANCE`."""
+    if isinstance(expected, dict):
+        if not isinstance(got, dict):
+            yield path, expected, got
+            return
+        for key, value in expected.items():
+            if key in VOLATILE:
+                continue
+            if key not in got:
+                yield f"{path}/{key}", value, "missing"
+            else:
+                yield from _fixture_mismatches(value, got[key], f"{path}/{key}")
+    elif isinstance(expected, list):
+        if not isinstance(got, list) or len(got) < len(expected):  # entries may be added
+            yield path, expected, got
+            return
+        for i, (e, g) in enumerate(zip(expected, got)):
+            yield from _fixture_mismatches(e, g, f"{path}[{i}]")
+    elif isinstance(expected, float) and type(got) is float:
+        scale = max(abs(expected), abs(got), 1.0)
+        if not (abs(expected - got) <= FLOAT_TOLERANCE * scale):  # NaN compares unequal
+            yield path, expected, got
+    elif type(expected) is not type(got) or expected != got:
+        yield path, expected, got
+
+
+def test_the_fixture_comparison_is_exact_where_it_must_be():
+    """The comparison itself: a float within the tolerance passes, one beyond it, an
+    integer off by one, a changed string, a missing list entry or key all fail."""
+    doc = {"a": [1.0, 2, "x", None, True], "b": {"std": 1e-4, "n": 3}, "elapsed_s": 1.0}
+    assert not list(_fixture_mismatches(doc, copy.deepcopy(doc)))
+    near = copy.deepcopy(doc)
+    near["a"][0] = 1.0 + 1e-14
+    near["b"]["std"] = 1e-4 + 1e-14  # a spread: its rounding is that of order-1 values
+    near["elapsed_s"] = 5.0  # volatile
+    assert not list(_fixture_mismatches(doc, near))
+    for change in (
+        lambda d: d["a"].__setitem__(0, 1.0 + 1e-10),
+        lambda d: d["a"].__setitem__(1, 3),
+        lambda d: d["a"].__setitem__(1, 2.0),  # an integer count became a float
+        lambda d: d["a"].__setitem__(2, "y"),
+        lambda d: d["a"].__setitem__(3, 0.0),
+        lambda d: d["a"].__setitem__(4, False),
+        lambda d: d["a"].pop(),
+        lambda d: d["b"].pop("n"),
+        lambda d: d["b"].__setitem__("std", float("nan")),
+    ):
+        bad = copy.deepcopy(doc)
+        change(bad)
+        assert list(_fixture_mismatches(doc, bad)), bad
 
 
 @pytest.mark.slow
 def test_quick_results_equal_the_recorded_fixture(quick1):
     """The numbers of ``reproduce --quick --ensemble 1`` stay those recorded before the
-    restructuring (``tests/fixtures/reproduce_quick_results.json``), number for number on
-    every key the fixture has: a one-member ensemble is the single run of earlier versions,
-    and a refactoring that changes a result is a behaviour change and must say so by
-    updating the fixture. Keys added since (``stats``, ``settings``, ``n``, the sensitivity
-    study, the Pareto study's l2 curves, ...) are not in the fixture; ``periods_simulated``
-    grew by exactly the periods of the added runs."""
+    restructuring (``tests/fixtures/reproduce_quick_results.json``) on every key the fixture
+    has: a one-member ensemble is the single run of earlier versions, and a refactoring that
+    changes a result is a behaviour change and must say so by updating the fixture. Counts,
+    flags and text are compared exactly, floats within :data:`FLOAT_TOLERANCE` (what numpy
+    computes differs in the last bits between CPUs; CI runs this test a second time on the
+    baseline kernels, ``.ci/run``). Keys added since (``stats``, ``settings``, ``n``, the
+    sensitivity study, the Pareto study's l2 curves, ...) are not in the fixture;
+    ``periods_simulated`` grew by exactly the periods of the added runs."""
     from pathlib import Path
 
     fixture = Path(__file__).parent / "fixtures" / "reproduce_quick_results.json"
-    expected = dict(_numbers(json.loads(fixture.read_text())))
-    doc = quick1[1]
-    got = dict(_numbers(doc))
+    expected = json.loads(fixture.read_text())
+    doc = copy.deepcopy(quick1[1])
     added = sum(p["periods"] for p in doc["sensitivity"]["points"])
     added += sum(p["periods"] for p in doc["pareto"]["points"] if p["curve"] in pareto.L2_KEYS)
-    assert added > 0 and got.pop("/periods_simulated") == expected.pop("/periods_simulated") + added
-    missing = [k for k in expected if k not in got]
-    assert not missing, missing[:10]
-    differ = [(k, expected[k], got[k]) for k in expected if expected[k] != got[k]]
-    assert not differ, differ[:10]
+    assert added > 0
+    assert doc.pop("periods_simulated") == expected.pop("periods_simulated") + added
+    differ = list(_fixture_mismatches(expected, doc))
+    assert not differ, (len(differ), differ[:10])
     assert doc["ensemble"]["n"] == 1 and doc["ensemble"]["theta_e0"] == [0.0]
 
 

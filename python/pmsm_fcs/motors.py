@@ -20,7 +20,11 @@ TOML (``.toml``) or JSON (``.json``), flat, with the constructor's names and uni
     vdc = 311.0             # DC-link voltage [V] (optional, default 311)
     i_max = 10.0            # limit on |i_d| and |i_q| [A] (optional, default 10)
 
-Unknown keys are refused (a misspelt ``i_max`` must not silently become 10 A).
+Unknown keys are refused (a misspelt ``i_max`` must not silently become 10 A), and so is a
+key given twice (JSON would keep the last; TOML refuses it). Values outside what any motor
+has (an inductance in H that was meant in mH) are taken, with an
+:class:`~pmsm_fcs.plausibility.ImplausibleMotorWarning`. Files are read and written by the
+rule of :mod:`pmsm_fcs.outputs` (regular files only, UTF-8; written whole or not at all).
 
 Other tools
 -----------
@@ -40,8 +44,12 @@ import sys
 from pathlib import Path
 from typing import Any, Optional
 
-from . import _core
+from . import _core, outputs
 from .errors import ParameterError
+from .plausibility import warn_if_implausible
+
+#: Largest motor file read: a motor is a dozen lines.
+_MAX_FILE_BYTES = 2**20
 
 #: Field names of :class:`pmsm_fcs.MotorParams`, in the constructor's order.
 FIELDS = ("rs", "ld", "lq", "psi_f", "p", "j", "b", "vdc", "i_max")
@@ -113,20 +121,45 @@ def from_dict(data: dict[str, Any], origin: str = "data") -> Any:
                 f"{origin}: {key} = {v!r} is not allowed: expected {kind} ({_UNITS[key]})"
             )
         values[key] = v if key == "p" else float(v)
-    return _core.MotorParams(**values)
+    return warn_if_implausible(_core.MotorParams(**values), origin)
+
+
+def _refuse_duplicates(text: str, path: str) -> Any:
+    """``object_pairs_hook`` of :func:`json.loads`: a key given twice is an error (with the
+    line of its second occurrence), not the last value silently winning."""
+
+    def hook(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+        seen: dict[str, Any] = {}
+        for key, value in pairs:
+            if key in seen:
+                quoted = json.dumps(key)
+                first = text.find(quoted)
+                second = text.find(quoted, first + 1)
+                line = text.count("\n", 0, second) + 1 if second >= 0 else "?"
+                raise ParameterError(
+                    f"{path} line {line}: key {key!r} is given twice ({seen[key]!r}, then "
+                    f"{value!r}): expected each key once"
+                )
+            seen[key] = value
+        return seen
+
+    return hook
 
 
 def from_file(path: Any) -> Any:
     """Read a motor from a TOML or JSON file (format by extension; module docstring)."""
     fmt = _format(path)
-    text = Path(path).read_text(encoding="utf-8")
+    text = outputs.read_input("path", path, limit=_MAX_FILE_BYTES)
     if fmt == "toml":
         data = _load_toml(text, str(path))
     else:
         try:
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=_refuse_duplicates(text, str(path)))
         except json.JSONDecodeError as e:
-            raise ParameterError(f"{path} is not valid JSON: {e}") from None
+            raise ParameterError(
+                f"{path} line {e.lineno}: {e.msg} (column {e.colno}): expected a JSON object "
+                "of motor parameters"
+            ) from None
     return from_dict(data, origin=str(path))
 
 
@@ -141,7 +174,7 @@ def to_file(motor: Any, path: Any, name: Optional[str] = None) -> Path:
     path = Path(path)
     if fmt == "json":
         data = ({"name": name} if name else {}) | {k: d[k] for k in FIELDS}
-        path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        outputs.write_text(path, json.dumps(data, indent=2) + "\n")  # whole or not at all
         return path
     lines = ["# pmsm-fcs motor parameters, SI units (docs/conventions.md)"]
     if name:
@@ -149,7 +182,7 @@ def to_file(motor: Any, path: Any, name: Optional[str] = None) -> Path:
     pairs = [f"{k} = {int(d[k]) if k == 'p' else float(d[k])!r}" for k in FIELDS]
     width = max(map(len, pairs))
     lines += [f"{pair:<{width}}  # {_UNITS[k]}" for pair, k in zip(pairs, FIELDS)]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    outputs.write_text(path, "\n".join(lines) + "\n")
     return path
 
 
@@ -222,6 +255,9 @@ def from_datasheet(
         quantity at once, neither a back-EMF nor a torque constant, or constants that
         disagree.
     """
+    if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not 0.0 <= rtol < math.inf:
+        # NaN among them: every comparison with it is false, which would pass any constants.
+        raise ParameterError(f"rtol = {rtol!r} is not allowed: expected a finite number >= 0")
     if isinstance(poles, bool) or not isinstance(poles, int) or poles < 2 or poles % 2:
         raise ParameterError(f"poles = {poles!r} is not allowed: expected an even integer >= 2")
     p = poles // 2
@@ -273,9 +309,10 @@ def from_datasheet(
         raise ParameterError(
             "from_datasheet needs the inductance: l_ll, or both l_ll_min and l_ll_max [H]"
         )
-    return _core.MotorParams(
+    motor = _core.MotorParams(
         rs=r / 2.0, ld=ld, lq=lq, psi_f=psi_f, p=p, j=j, b=b, vdc=vdc, i_max=i_max
     )
+    return warn_if_implausible(motor, "from_datasheet")
 
 
 def datasheet_constants(motor: Any) -> dict[str, float]:
@@ -325,7 +362,7 @@ def from_gem(motor_parameter: dict[str, Any], *, vdc: float, i_max: float, b: fl
             f"{', '.join(names)}"
         )
     values = {ours: motor_parameter[theirs] for theirs, ours in names.items()}
-    return _core.MotorParams(**values, b=b, vdc=vdc, i_max=i_max)
+    return warn_if_implausible(_core.MotorParams(**values, b=b, vdc=vdc, i_max=i_max), "from_gem")
 
 
 def to_motulator(motor: Any) -> dict[str, float]:
@@ -364,7 +401,8 @@ def from_motulator(par: Any, *, j: float, vdc: float, i_max: float, b: float = 0
         return getattr(par, key)
 
     values = {ours: get(theirs) for theirs, ours in names.items()}
-    return _core.MotorParams(**values, j=j, b=b, vdc=vdc, i_max=i_max)
+    motor = _core.MotorParams(**values, j=j, b=b, vdc=vdc, i_max=i_max)
+    return warn_if_implausible(motor, "from_motulator")
 
 
 __all__ = [

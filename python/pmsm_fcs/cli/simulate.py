@@ -21,20 +21,24 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any, Optional
 
-from .. import outputs
 from ..errors import ParameterError
 from ..experiments import scenarios
 from .args import bounded, bounded_int
 from .simulate_inputs import MAX_LOAD, MAX_RPM, MAX_T, i_d_ref, mismatch, read_series, steps
-from .simulate_outputs import OUT_FORMATS, PLOT_FORMATS, check_outputs, save, written_files
+from .simulate_outputs import OUT_FORMATS, PLOT_FORMATS, check_memory, check_outputs, publish
 from .simulate_report import print_run
 
-__all__ = ["OUT_FORMATS", "PLOT_FORMATS", "main", "read_series", "register"]
+__all__ = ["OUT_FORMATS", "PLOT_FORMATS", "main", "read_series", "register", "save"]
+
+#: save: kept importable from here (it writes one output, as one set with its sidecar).
+from .simulate_outputs import save  # noqa: E402
 
 
 def _scenario_lines() -> str:
@@ -94,14 +98,16 @@ def register(subparsers: Any) -> None:
                    ))  # fmt: skip
     g.add_argument("--cost", default=_core.DEFAULT_COST, choices=_core.COSTS,
                    help="stage cost norm (spec §4; default %(default)s)")  # fmt: skip
-    g.add_argument("--im-cost", default=_core.DEFAULT_IM_COST, choices=_core.IM_COSTS)
+    g.add_argument("--im-cost", default=None, choices=_core.IM_COSTS,
+                   help=f"what IM compares (im only; default {_core.DEFAULT_IM_COST})")  # fmt: skip
     g.add_argument("--lambda-sw", type=bounded(0.0, 1e3, "A"), default=0.0,
                    help="switching-effort weight per leg transition (spec §4)")  # fmt: skip
     g.add_argument("--angle-offset", type=bounded(0.0, 1.0), default=0.0,
                    help="angle of the voltage model, a fraction of a period of w_e ts, 0 to 1 "
                    "(docs/conventions.md, hold convention; default 0)")  # fmt: skip
     g.add_argument("--node-budget", type=bounded_int(1, 2**31 - 1), default=None,
-                   help="most nodes a decision may expand (bnb, sphere)")  # fmt: skip
+                   help="stage-cost evaluations a decision may make (sphere only; default "
+                   f"{_core.DEFAULT_NODE_BUDGET})")  # fmt: skip
     g.add_argument("--ts", type=bounded(1e-6, 1e-3, "s"), default=30e-6,
                    help="sample time [s], 1e-6 to 1e-3 (default 30e-6)")  # fmt: skip
     g.add_argument("--mismatch", type=mismatch, action="append", default=[],
@@ -111,7 +117,8 @@ def register(subparsers: Any) -> None:
     g.add_argument("--speed-loop", default=None, choices=_core.SPEED_LOOPS,
                    help="speed controller (default pi; none takes iq* from --iq)")  # fmt: skip
     g.add_argument("--eso", action="store_true", help="ESO speed loop with compensation")
-    g.add_argument("--eso-gains", default="paper", choices=_core.ESO_PRESETS)
+    g.add_argument("--eso-gains", default=None, choices=_core.ESO_PRESETS,
+                   help="the ESO's gains (with --eso; default paper)")  # fmt: skip
     g.add_argument("--alpha", type=bounded(0.1, 1e5, "rad/s"), default=None,
                    help="speed-loop bandwidth [rad/s] (default 2 pi 20 Hz)")  # fmt: skip
     g.add_argument("--iq", type=steps(1e4, "A"), default=None, metavar="T:A,...",
@@ -156,16 +163,52 @@ def main(args: Any) -> int:
     except OSError as exc:  # the disk filled up or went away while writing
         print(f"pmsm-fcs simulate: error: writing failed: {exc}", file=sys.stderr)
         return 1
+    except MemoryError:  # past the estimate of check_memory: say so, without a traceback
+        print("pmsm-fcs simulate: error: out of memory: expected a shorter --t-end, a longer "
+              "--ts, or fewer outputs; no file was written", file=sys.stderr)  # fmt: skip
+        return 1
 
 
 def _motor(args: Any) -> Any:
-    from .. import _core
+    from .. import _core, motors
 
     if args.motor is None:
         return _core.MotorParams.paper()
-    if not Path(args.motor).is_file():
+    if not os.path.lexists(args.motor):
         raise ParameterError(f"--motor = {args.motor!r} is not allowed: no such file")
-    return _core.MotorParams.from_file(args.motor)
+    try:
+        return motors.from_file(args.motor)
+    except ParameterError as exc:
+        raise ParameterError(f"--motor: {exc}") from None
+
+
+def _ignored(args: Any, speed_loop: str) -> list[str]:
+    """The options given that the chosen strategy or loop does not read (warned, not
+    refused: the run is the same without them)."""
+    found = []
+    if args.node_budget is not None and args.strategy != "sphere":
+        found.append(
+            f"--node-budget is ignored by --strategy {args.strategy} (only sphere reads it)"
+        )
+    if args.im_cost is not None and args.strategy != "im":
+        found.append(f"--im-cost is ignored by --strategy {args.strategy} (only im reads it)")
+    if args.eso_gains is not None and speed_loop != "eso":
+        found.append(f"--eso-gains is ignored by the {speed_loop} speed loop (only --eso reads it)")
+    if speed_loop == "none":
+        for option, value in (("--alpha", args.alpha), ("--iq-limit", args.iq_limit)):
+            if value is not None:
+                found.append(f"{option} is ignored with --speed-loop none (no speed loop)")
+    elif args.iq is not None:
+        found.append(
+            f"--iq is ignored by the {speed_loop} speed loop (only --speed-loop none reads it)"
+        )
+    if args.held_speed and (args.load is not None or args.load_csv is not None):
+        found.append(
+            "--load/--load-csv is ignored with --held-speed (the dynamometer holds the speed)"
+        )
+    if args.quick and args.scenario is None:
+        found.append("--quick is ignored without --scenario (it picks a scenario's short variant)")
+    return found
 
 
 def _last_change(*profiles: Any) -> float:
@@ -174,6 +217,7 @@ def _last_change(*profiles: Any) -> float:
 
 def _config(args: Any) -> tuple[Any, Optional[Any]]:
     """The SimConfig of the command line, and the scenario (None for one's own drive)."""
+    from .. import _core
     from ..simulation import SimConfig, Steps, rpm_to_rad_s
 
     own = {
@@ -186,6 +230,11 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
     if args.eso and args.speed_loop not in (None, "eso"):
         raise ParameterError(f"--eso and --speed-loop {args.speed_loop} are not allowed together")
     speed_loop = "eso" if args.eso else (args.speed_loop or "pi")
+    for text in _ignored(args, speed_loop):
+        print(f"pmsm-fcs simulate: warning: {text}", file=sys.stderr)
+    # The defaults of the options that are None so that giving one can be noticed.
+    args.im_cost = args.im_cost or _core.DEFAULT_IM_COST
+    args.eso_gains = args.eso_gains or "paper"
     motor = _motor(args)
     ctrl_motor = motor.replace(**{k: getattr(motor, k) * f for k, f in args.mismatch})
     options: dict[str, Any] = dict(
@@ -196,7 +245,7 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
         lambda_sw=args.lambda_sw,
         cost=args.cost,
         angle_offset=args.angle_offset,
-        node_budget=args.node_budget,
+        node_budget=args.node_budget if args.strategy == "sphere" else None,
         speed_loop=speed_loop,
         eso=args.eso_gains,
         ts=args.ts,
@@ -229,12 +278,12 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
         return scenario.config(motor=motor, **options), scenario
     speed = args.speed
     if args.speed_csv is not None:
-        speed = read_series(args.speed_csv, MAX_RPM, "rpm")
+        speed = read_series(args.speed_csv, MAX_RPM, "rpm", print, "--speed-csv")
     if speed is None:
         speed = Steps(1000.0)
     load = args.load
     if args.load_csv is not None:
-        load = read_series(args.load_csv, MAX_LOAD, "N m")
+        load = read_series(args.load_csv, MAX_LOAD, "N m", print, "--load-csv")
     if load is None:
         load = Steps(0.0)
     w_ref = Steps(rpm_to_rad_s(speed.initial),
@@ -254,24 +303,23 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
 def _simulate(args: Any) -> int:
     from ..sweep import simulate
 
-    try:
-        cfg, scenario = _config(args)
-    except argparse.ArgumentTypeError as exc:
-        raise ParameterError(str(exc)) from None
-    # Output paths are checked before the run, not after it.
-    written = check_outputs(args)
+    # Output paths first (against the inputs too), before anything is read or run.
+    check_outputs(args)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            cfg, scenario = _config(args)
+        except argparse.ArgumentTypeError as exc:
+            raise ParameterError(str(exc)) from None
+    for w in caught:  # the motor's plausibility, as one line each
+        print(f"pmsm-fcs simulate: warning: {w.message}", file=sys.stderr)
+    check_memory(args, cfg)
     start = time.perf_counter()
     r = simulate(cfg, args.engine)
     wall = time.perf_counter() - start
-    for path in written:
-        save(r, path)
-    figure = None
-    if args.plot is not None:
-        figure = r.plot()
-        with outputs.atomic_file(args.plot) as tmp:
-            figure.savefig(tmp, format=Path(args.plot).suffix.lower().lstrip("."))
+    figure = r.plot() if args.plot is not None else None
+    files = publish(r, args, figure)
     print_run(args, cfg, scenario, r, wall)
-    files = written_files(args, written)
     if files:
         print("wrote " + ", ".join(files))
     return 0

@@ -6,8 +6,11 @@ from __future__ import annotations
 
 import argparse
 import csv
-from typing import Any
+import io
+import math
+from typing import Any, Callable, Optional
 
+from .. import outputs
 from ..errors import ParameterError
 from .args import bounded
 
@@ -81,29 +84,74 @@ def steps(bound: float, unit: str) -> Any:
     return parse
 
 
-def read_series(path: Any, bound: float, unit: str) -> Any:
-    """A time-series CSV ``t,value`` (t in s, value in ``unit``; an optional header line) as
-    a piecewise-constant profile (each row holds until the next)."""
+def _is_number(cell: str) -> bool:
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = [r for r in csv.reader(fh) if r and any(c.strip() for c in r)]
-    except OSError as exc:
-        raise ParameterError(f"{path} cannot be read: {exc.strerror or exc}") from None
-    pairs = []
-    for i, row in enumerate(rows):
-        try:
-            if len(row) != 2:
-                raise ValueError
-            pairs.append((float(row[0]), float(row[1])))
-        except ValueError:
-            if i == 0:  # a header line
+        float(cell)
+    except ValueError:
+        return False
+    return True
+
+
+def read_series(
+    path: Any,
+    bound: float,
+    unit: str,
+    note: Optional[Callable[[str], None]] = None,
+    option: str = "path",
+) -> Any:
+    """A time-series CSV ``t,value`` (t in s, value in ``unit``) as a piecewise-constant
+    profile (each row holds until the next).
+
+    The file is read by the rule of :mod:`pmsm_fcs.outputs` (a regular file, or ``-`` for
+    standard input; UTF-8, a spreadsheet's byte-order mark dropped). The first row is a
+    header when none of its cells is a number, and only then; ``note``, when given, is
+    told which the reading took. Every error names the file, the line and what was
+    expected.
+    """
+    text = outputs.read_input(option, path)
+    where = "standard input" if str(path) == "-" else str(path)
+    expected = f"expected two numbers t,value (t in s, the value in {unit})"
+    reader = csv.reader(io.StringIO(text, newline=""))
+    pairs: list[tuple[float, float]] = []
+    header = None
+    last = -math.inf
+    try:
+        for row in reader:
+            line = reader.line_num
+            if not row or not any(c.strip() for c in row):
                 continue
-            raise ParameterError(
-                f"{path} line {i + 1} = {','.join(row)!r} is not allowed: expected two "
-                f"numbers t,value (t in s, the value in {unit})"
-            ) from None
+            if not pairs and header is None and not any(_is_number(c) for c in row):
+                header = ",".join(row)
+                continue
+            try:
+                if len(row) != 2:
+                    raise ValueError
+                t, v = float(row[0]), float(row[1])
+            except ValueError:
+                raise ParameterError(
+                    f"{where} line {line} = {','.join(row)!r} is not allowed: {expected}"
+                ) from None
+            if not (0.0 <= t <= MAX_T) or t <= last:
+                raise ParameterError(
+                    f"{where} line {line}: time {t:g} is not allowed: expected times from 0 "
+                    f"to {MAX_T:g} s, strictly increasing"
+                )
+            if not abs(v) <= bound:
+                raise ParameterError(
+                    f"{where} line {line}: value {v:g} is not allowed: expected -{bound:g} "
+                    f"to {bound:g} {unit}"
+                )
+            last = t
+            pairs.append((t, v))
+    except csv.Error as exc:
+        raise ParameterError(f"{where} line {reader.line_num}: {exc}: {expected}") from None
+    if not pairs:
+        raise ParameterError(f"{where}: no rows of numbers: {expected}")
+    if note is not None:
+        took = f"header {header!r} skipped" if header is not None else "no header"
+        note(f"{where}: {took}, {len(pairs)} point{'s' * (len(pairs) != 1)} read")
     try:
-        return points(pairs, str(path), bound)
+        return points(pairs, where, bound)
     except argparse.ArgumentTypeError as exc:
         raise ParameterError(str(exc)) from None
 
