@@ -178,6 +178,7 @@ def test_a_byte_order_mark_is_not_a_header_and_the_run_says_which_it_took(tmp_pa
         (b"0,300\n0.0,5\n", ["line 2", "strictly increasing"]),
         (b"0,300\n0.1,nan\n", ["line 2", "value nan is not allowed"]),
         (b"t,v\n", ["no rows of numbers"]),
+        (b"t;v\n0;300\n", ["line 2 = '0;300'", "separated by a comma, not ';'"]),
     ],
 )
 def test_every_profile_error_names_the_file_and_the_line(content, words, tmp_path, capsys, no_run):
@@ -272,8 +273,11 @@ def test_from_datasheet_refuses_a_tolerance_that_checks_nothing(rtol):
 def test_an_implausible_motor_is_warned_about_not_refused(tmp_path, capsys):
     path = tmp_path / "slip.toml"
     pf.MotorParams.paper().replace(ld=8.5).to_file(path)
-    with pytest.warns(ImplausibleMotorWarning, match=r"ld / rs = 8.5 H / 1.3 ohm = 6.54 s"):
+    with pytest.warns(ImplausibleMotorWarning) as caught:
         motor = pf.MotorParams.from_file(path)
+    said = [str(w.message) for w in caught]
+    assert any("ld / rs = 8.5 H / 1.3 ohm = 6.54 s" in m for m in said), said
+    assert any("saliency lq / ld = 0.001" in m for m in said), said
     assert motor.ld == 8.5  # taken as given
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -326,3 +330,32 @@ def test_the_rule_is_documented_once():
     guide = (Path(__file__).parents[1] / "docs" / "user-guide.md").read_text()
     assert guide.count("## Files: what is read and what is written") == 1
     assert "file-handling rule" in outputs.__doc__  # and the module states the same rules
+
+
+# -- what the hostile pass found besides ------------------------------------------------------
+def test_motor_file_errors_name_the_file(tmp_path):
+    deep = tmp_path / "deep.json"
+    deep.write_text("[" * 100_000 + "]" * 100_000)  # a RecursionError in json before
+    with pytest.raises(ParameterError, match="deep.json: nested too deep"):
+        pf.MotorParams.from_file(deep)
+    nan = tmp_path / "nan.json"
+    nan.write_text('{"rs": NaN, "ld": 0.0085, "lq": 0.0085, "psi_f": 0.175, "p": 4, "j": 0.008}')
+    with pytest.raises(ParameterError, match=r"nan.json: rs = NaN is not allowed"):
+        pf.MotorParams.from_file(nan)
+    with pytest.raises(OutputPathError, match="virtual file system of the kernel"):
+        pf.MotorParams.paper().to_file("/proc/motor.json")  # a raw FileNotFoundError before
+
+
+def test_a_link_to_a_virtual_file_system_is_refused_before_the_run(tmp_path, capsys, no_run):
+    link = tmp_path / "status.csv"
+    link.symlink_to("/proc/self/status")
+    _refused([*OWN, "--out", str(link)], capsys, "--out", "virtual file system")
+    assert not no_run
+
+
+def test_a_target_that_is_a_symbolic_link_keeps_the_link(tmp_path):
+    real, link = tmp_path / "real.npz", tmp_path / "link.npz"
+    real.write_text("old")
+    link.symlink_to(real)
+    assert cli.main([*OWN, "--out", str(link)]) == 0
+    assert link.is_symlink() and real.stat().st_size > 3

@@ -45,7 +45,7 @@ from pathlib import Path
 from typing import Any, Optional
 
 from . import _core, outputs
-from .errors import ParameterError
+from .errors import ArgumentTypeError, ParameterError
 from .plausibility import warn_if_implausible
 
 #: Largest motor file read: a motor is a dozen lines.
@@ -90,6 +90,8 @@ def _load_toml(text: str, path: str) -> dict[str, Any]:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ParameterError(f"{path} is not valid TOML: {e}") from None
+    except RecursionError:
+        raise ParameterError(f"{path}: nested too deep: expected a flat TOML table") from None
 
 
 def from_dict(data: dict[str, Any], origin: str = "data") -> Any:
@@ -121,7 +123,11 @@ def from_dict(data: dict[str, Any], origin: str = "data") -> Any:
                 f"{origin}: {key} = {v!r} is not allowed: expected {kind} ({_UNITS[key]})"
             )
         values[key] = v if key == "p" else float(v)
-    return warn_if_implausible(_core.MotorParams(**values), origin)
+    try:
+        motor = _core.MotorParams(**values)
+    except ParameterError as exc:  # the constructor's check, said with the file's name
+        raise type(exc)(f"{origin}: {exc}") from None
+    return warn_if_implausible(motor, origin)
 
 
 def _refuse_duplicates(text: str, path: str) -> Any:
@@ -155,6 +161,10 @@ def from_file(path: Any) -> Any:
     else:
         try:
             data = json.loads(text, object_pairs_hook=_refuse_duplicates(text, str(path)))
+        except RecursionError:
+            raise ParameterError(
+                f"{path}: nested too deep: expected a flat JSON object of motor parameters"
+            ) from None
         except json.JSONDecodeError as e:
             raise ParameterError(
                 f"{path} line {e.lineno}: {e.msg} (column {e.colno}): expected a JSON object "
@@ -170,6 +180,7 @@ def to_file(motor: Any, path: Any, name: Optional[str] = None) -> Path:
     ``repr``, which round-trips exactly).
     """
     fmt = _format(path)
+    outputs.check_file("path", path)  # a directory, a device, /proc: refused before writing
     d = motor.to_dict()
     path = Path(path)
     if fmt == "json":
@@ -191,7 +202,7 @@ def _given(name: str, value: Any) -> Optional[float]:
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TypeError(f"{name} = {value!r} is not allowed: expected a number")
+        raise ArgumentTypeError(f"{name} = {value!r} is not allowed: expected a number")
     if not (math.isfinite(value) and value > 0.0):
         raise ParameterError(f"{name} = {value!r} is not allowed: expected a finite number > 0")
     return float(value)

@@ -86,25 +86,25 @@ def _file_system(path: Path) -> str:
     return kind
 
 
-def _check_writable_place(option: str, path: Path) -> None:
-    """The nearest existing ancestor must be a writable directory (so the rest can be made)
-    on a file system that holds files."""
+def _check_writable_place(option: str, path: Path, shown: Any = None) -> None:
+    """The nearest existing ancestor of the folder ``path`` must be a writable directory (so
+    the rest can be made) on a file system that holds files; ``shown`` is the path the
+    message names (default ``path``)."""
     base = _nearest_existing(path)
+    text = str(path if shown is None else shown)
     kind = _file_system(base)
     if kind in _VIRTUAL_FS:
         raise OutputPathError(
-            f"{option} = {str(path)!r} is not allowed: {str(base)!r} is on {kind or 'a'} "
-            "virtual file system of the kernel, which holds no files: expected a directory "
-            "on a disk (or a tmpfs)"
+            f"{option} = {text!r} is not allowed: {str(base)!r} is on a virtual file system "
+            f"of the kernel ({kind}), which holds no files: expected a place on a disk or a "
+            "tmpfs"
         )
     if not base.is_dir():
         raise OutputPathError(
-            f"{option} = {str(path)!r} is not allowed: {str(base)!r} is not a directory"
+            f"{option} = {text!r} is not allowed: {str(base)!r} is not a directory"
         )
     if not os.access(base, os.W_OK | os.X_OK):
-        raise OutputPathError(
-            f"{option} = {str(path)!r} is not allowed: {str(base)!r} is not writable"
-        )
+        raise OutputPathError(f"{option} = {text!r} is not allowed: {str(base)!r} is not writable")
 
 
 def check_file(option: str, path: Any, suffixes: tuple[str, ...] = ()) -> Path:
@@ -130,7 +130,10 @@ def check_file(option: str, path: Any, suffixes: tuple[str, ...] = ()) -> Path:
         raise OutputPathError(
             f"{option} = {text!r} is not allowed: expected a file ending in {', '.join(suffixes)}"
         )
-    _check_writable_place(option, p.parent)
+    _check_writable_place(option, p.parent, text)
+    real = Path(os.path.realpath(p))
+    if real.parent != p.parent:  # a symbolic link: where the file will really be written
+        _check_writable_place(option, real.parent, text)
     return p
 
 

@@ -128,8 +128,10 @@ def read_series(
                     raise ValueError
                 t, v = float(row[0]), float(row[1])
             except ValueError:
+                sep = next((c for c in ";\t|" if len(row) == 1 and c in row[0]), None)
+                hint = f" separated by a comma, not {sep!r}" if sep else ""
                 raise ParameterError(
-                    f"{where} line {line} = {','.join(row)!r} is not allowed: {expected}"
+                    f"{where} line {line} = {','.join(row)!r} is not allowed: {expected}{hint}"
                 ) from None
             if not (0.0 <= t <= MAX_T) or t <= last:
                 raise ParameterError(
