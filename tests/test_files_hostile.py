@@ -359,3 +359,11 @@ def test_a_target_that_is_a_symbolic_link_keeps_the_link(tmp_path):
     link.symlink_to(real)
     assert cli.main([*OWN, "--out", str(link)]) == 0
     assert link.is_symlink() and real.stat().st_size > 3
+
+
+def test_a_set_refuses_one_file_given_twice(tmp_path):
+    a = tmp_path / "a.csv"
+    with pytest.raises(OutputPathError, match="one file given twice"):
+        with outputs.file_set([a, tmp_path / "." / "a.csv"]):
+            pass
+    assert not list(tmp_path.iterdir())

@@ -293,6 +293,8 @@ def file_set(targets: Sequence[Any], markers: Sequence[Any] = ()) -> Iterator[di
     its file is replaced. Modes are those a plain ``open(path, "w")`` gives.
     """
     real = {Path(t): Path(os.path.realpath(t)) for t in [*targets, *markers]}
+    if len(set(real.values())) < len([*targets, *markers]):
+        raise OutputPathError(f"one file given twice among {[str(t) for t in real]}")
     marker_set = {Path(m) for m in markers}
     stages: dict[Path, Path] = {}
     staged: dict[Path, Path] = {}
