@@ -222,8 +222,35 @@ def test_sphere_equals_the_reference_decoder(horizon):
         r = reference.Controller(motor, **kw).decide(*m, previous=previous)
         _same(d, r)
         assert d.sequence == r.sequence and d.budget_hit == r.budget_hit
+        # The certificate, bit for bit; a gap only where the budget stopped the search.
+        assert (d.lower_bound, d.gap) == (r.lower_bound, r.gap)
+        assert d.lower_bound <= d.cost and (d.budget_hit or d.gap == 0.0)
         assert d.sequence[0] == d.state
         assert sum(d.evaluations) <= pf.Controller(motor, **kw).node_budget
+
+    check()
+
+
+@pytest.mark.parametrize("horizon", [6, 8])
+def test_sphere_equals_the_reference_decoder_at_long_horizons_with_small_budgets(horizon):
+    # Where the cost-to-go bounds act on most levels: the reference against the core with
+    # budgets small enough for Python (the budget is hit, the certificate is reported).
+    @settings(max_examples=25, deadline=None)
+    @given(
+        motor=motors(),
+        m=measurements(),
+        lam=lambdas,
+        cost=costs,
+        previous=previous_sequences,
+        budget=st.integers(9 * horizon, 30 * horizon),
+    )
+    def check(motor, m, lam, cost, previous, budget):
+        kw = dict(strategy="sphere", horizon=horizon, lambda_sw=lam, cost=cost, node_budget=budget)
+        d = pf.Controller(motor, **kw).decide(*m, previous=previous)
+        r = reference.Controller(motor, **kw).decide(*m, previous=previous)
+        _same(d, r)
+        assert d.sequence == r.sequence and d.budget_hit == r.budget_hit
+        assert (d.lower_bound, d.gap) == (r.lower_bound, r.gap)
 
     check()
 
@@ -244,9 +271,9 @@ def test_sphere_is_full_enumeration_with_the_squared_error(horizon):
     def check(motor, m, lam, offset, ts, previous):
         kw = dict(ts=ts, horizon=horizon, lambda_sw=lam, angle_offset=offset, cost="l2")
         full = pf.Controller(motor, strategy="full", **kw).decide(*m)
-        sph = pf.Controller(motor, strategy="sphere", node_budget=2**32 - 1, **kw).decide(
-            *m, previous=previous
-        )
+        sph = pf.Controller(
+            motor, strategy="sphere", node_budget=pf._core.MAX_NODE_BUDGET, **kw
+        ).decide(*m, previous=previous)
         assert not sph.budget_hit
         assert (sph.state, sph.cost, sph.limited, sph.fault) == (
             full.state,
@@ -254,7 +281,9 @@ def test_sphere_is_full_enumeration_with_the_squared_error(horizon):
             full.limited,
             full.fault,
         )
-        assert sph.total_evaluations <= full.total_evaluations + horizon
+        # The warm start adds at most its steps 2 to N-1 and the eight last states.
+        assert sph.total_evaluations <= full.total_evaluations + horizon + 6
+        assert sph.lower_bound == sph.cost and sph.gap == 0.0
 
     check()
 
@@ -268,9 +297,9 @@ def test_sphere_is_branch_and_bound_on_sampled_states(horizon):
     def check(motor, m, lam, previous):
         kw = dict(horizon=horizon, lambda_sw=lam, cost="l2")
         bnb = pf.Controller(motor, strategy="bnb", **kw).decide(*m)
-        sph = pf.Controller(motor, strategy="sphere", node_budget=2**32 - 1, **kw).decide(
-            *m, previous=previous
-        )
+        sph = pf.Controller(
+            motor, strategy="sphere", node_budget=pf._core.MAX_NODE_BUDGET, **kw
+        ).decide(*m, previous=previous)
         assert (sph.state, sph.cost, sph.limited) == (bnb.state, bnb.cost, bnb.limited)
 
     check()
@@ -345,7 +374,9 @@ def test_bnb_and_sphere_are_full_enumeration_at_the_extremes(horizon):
         kw = dict(horizon=horizon, lambda_sw=lam, cost=cost)
         full = pf.Controller(motor, strategy="full", **kw).decide(*m)
         bnb = pf.Controller(motor, strategy="bnb", **kw).decide(*m)
-        sph = pf.Controller(motor, strategy="sphere", node_budget=2**32 - 1, **kw).decide(*m)
+        sph = pf.Controller(
+            motor, strategy="sphere", node_budget=pf._core.MAX_NODE_BUDGET, **kw
+        ).decide(*m)
         for d in (bnb, sph):
             assert (d.state, d.cost, d.limited) == (full.state, full.cost, full.limited)
 

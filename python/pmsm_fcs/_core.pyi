@@ -18,11 +18,13 @@ DEFAULT_STRATEGY: str
 DEFAULT_COST: str
 DEFAULT_IM_COST: str
 DEFAULT_NODE_BUDGET: int
+MAX_NODE_BUDGET: int
 __all__ = [
     "COSTS",
     "DEFAULT_COST",
     "DEFAULT_IM_COST",
     "DEFAULT_NODE_BUDGET",
+    "MAX_NODE_BUDGET",
     "DEFAULT_SPEED_DIVIDER",
     "DEFAULT_STRATEGY",
     "DEFAULT_SUBSTEPS",
@@ -133,6 +135,10 @@ class Decision:
     def sequence(self) -> tuple[int, ...]: ...
     @property
     def budget_hit(self) -> bool: ...
+    @property
+    def lower_bound(self) -> float: ...
+    @property
+    def gap(self) -> float: ...
     @property
     def legs(self) -> tuple[int, int, int]: ...
 

@@ -17,8 +17,8 @@ search), 22-24 (ESO and disturbance compensation); spec §2-6.
 from __future__ import annotations
 
 from .controller import Controller
+from .order import _precedes
 from .params import COSTS, DEFAULT_HORIZON, HORIZONS, IM_COSTS, Decision, MotorParams
-from .search import _precedes
 from .sincos import sin_cos
 from .speed import Eso, SpeedPi
 

@@ -12,6 +12,7 @@ from typing import Any, Optional
 from .. import _core
 from ..errors import ParameterError
 from ..switching import nearest_zero_vector, transitions, voltages_ab
+from .order import _best_index, _saturate_cost
 from .params import (
     COSTS,
     DEFAULT_HORIZON,
@@ -25,19 +26,10 @@ from .params import (
     _one_of,
     _positive,
 )
-from .search import _best_index, _saturate_cost, _Searches
+from .search import _Searches
 from .sincos import sin_cos
-
-
-class _Step:
-    """Everything one decision fixes: the speed terms of eq. 4-5 at ``w_e``, the reference,
-    and the input terms of each horizon step. Built by :meth:`Controller.decide` and handed
-    down the search, never stored on the controller (which stays a pure function)."""
-
-    __slots__ = ("b_d", "c_q", "f_q", "ref", "inputs")
-
-    def __init__(self, b_d, c_q, f_q, ref, inputs) -> None:
-        self.b_d, self.c_q, self.f_q, self.ref, self.inputs = b_d, c_q, f_q, ref, inputs
+from .sphere import relative_gap
+from .step import _Step
 
 
 class Controller(_Searches):
@@ -101,11 +93,12 @@ class Controller(_Searches):
         if (
             isinstance(node_budget, bool)
             or not isinstance(node_budget, int)
-            or not 9 * horizon <= node_budget < 2**32
+            or not 9 * horizon <= node_budget <= _core.MAX_NODE_BUDGET
         ):
             raise ParameterError(
                 f"node_budget = {node_budget!r} is not allowed: expected an integer of at "
-                "least 9 x horizon (the warm start and the first dive)"
+                "least 9 x horizon (the warm start and the first dive) and at most 16777216 "
+                "(MAX_NODE_BUDGET)"
             )
         self.cost, self.node_budget = cost, node_budget
         self._l2 = cost == "l2"
@@ -202,7 +195,7 @@ class Controller(_Searches):
         values = (i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref)
         if not all(math.isfinite(v) for v in values):
             zero = nearest_zero_vector(applied)
-            fault = Decision(zero, INF, (0,) * self.horizon, False, True, (zero,))
+            fault = Decision(zero, INF, (0,) * self.horizon, False, True, (zero,), False, INF, 0.0)
             return fault, None
         sin_t, cos_t = sin_cos(theta_e)
         # Step n rotated with theta_e + (n + offset) w_e Ts, by successive rotations.
@@ -227,10 +220,14 @@ class Controller(_Searches):
         counts = [0] * self.horizon
         level1 = self._expand(st, i1, applied, 1, counts)
         if self.strategy == "sphere":
-            state, cost, seq, hit = self._decide_sphere(st, level1, applied, counts, previous)
+            out = self._decide_sphere(st, level1, applied, counts, previous)
+            state, cost, seq, hit, lower = out
             d = self._finish(level1, state, cost, counts)
             if not d.limited:
                 d = replace(d, sequence=seq)
+            if hit:
+                lb = cost if not lower < cost else lower
+                d = replace(d, lower_bound=lb, gap=relative_gap(cost, lb))
             return replace(d, budget_hit=hit), level1
         if self.strategy == "single":
             keys = [(g, n, j) for j, (_, g, n) in enumerate(level1)]
@@ -261,4 +258,4 @@ class Controller(_Searches):
                     norm = INF
                 keys.append((norm, n, j))
             state = _best_index(keys)
-        return Decision(state, cost, tuple(counts), limited, False, (state,))
+        return Decision(state, cost, tuple(counts), limited, False, (state,), False, cost, 0.0)

@@ -111,6 +111,10 @@ class Decision:
     fault: bool = False
     sequence: tuple[int, ...] = ()
     budget_hit: bool = False
+    #: ``lower_bound <= optimum <= cost``; ``cost`` when the search finished.
+    lower_bound: float = math.nan
+    #: ``(cost - lower_bound) / cost``: 0 when proven optimal.
+    gap: float = 0.0
 
     @property
     def total_evaluations(self) -> int:

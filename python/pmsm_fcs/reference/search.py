@@ -1,47 +1,17 @@
 """The searches of the reference controller over its prediction tree: full enumeration,
-branch and bound, sphere decoding and the IM search (spec §5), as methods that
-:class:`~pmsm_fcs.reference.Controller` inherits."""
+branch and bound, the IM search and (from :mod:`.sphere`) sphere decoding (spec §5), as
+methods that :class:`~pmsm_fcs.reference.Controller` inherits."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-from ..switching import same_voltage, transitions
-from .params import INF, MAX
-
-
-def _saturate_cost(x: float) -> float:
-    """A feasible cost that overflowed is the largest finite double (spec §4)."""
-    return MAX if x == INF else x
+from ..switching import same_voltage
+from .order import _add, _best_index, _precedes
+from .params import INF
+from .sphere import _Sphere
+from .step import _Step
 
 
-def _add(a: float, b: float) -> float:
-    """The sum of two costs: ``inf`` (beyond the limit) if either is, else saturated."""
-    if a == INF or b == INF:
-        return INF
-    return _saturate_cost(a + b)
-
-
-def _precedes(a: tuple[float, int, int], b: tuple[float, int, int]) -> bool:
-    """spec §4 order: lower cost, then fewer transitions from the parent, then index."""
-    return a[0] < b[0] or (a[0] == b[0] and (a[1] < b[1] or (a[1] == b[1] and a[2] < b[2])))
-
-
-def _best_index(keys: list[tuple[float, int, int]], skip=None) -> int:
-    best = -1
-    for k in keys:
-        if skip is not None and skip(k[2]):
-            continue
-        if best < 0 or _precedes(k, keys[best]):
-            best = k[2]
-    return best
-
-
-if TYPE_CHECKING:
-    from .controller import _Step
-
-
-class _Searches:
+class _Searches(_Sphere):
     """The strategies' tree searches; they use the controller's ``_expand`` and ``_stage``."""
 
     def _decide_full(self, st: _Step, level1, counts: list[int]) -> tuple[int, float]:
@@ -92,90 +62,6 @@ class _Searches:
                 descend(level1[key[2]][0], key[2], key[0], 2, (key[1], key[2]))
         state = best[0][2] if best[0][2] < 8 else 0
         return state, best[0][0]
-
-    def _decide_sphere(self, st: _Step, level1, applied: int, counts: list[int], previous):
-        """Sphere decoding (Geyer and Quevedo 2014), as ``rust/core/src/search/sphere.rs``
-        explains it: the partial distance of a prefix is the sum of its stage costs (the
-        prediction's lower-triangular structure), depth first in increasing partial
-        distance, a node entered only while its key precedes the incumbent's (the sphere),
-        the radius first set by the previous sequence shifted by one step (its last state
-        repeated), one zero vector per node when ``lambda_sw = 0``, and a node budget in
-        evaluations. Returns (state, cost, sequence, budget hit)."""
-        horizon, budget = self.horizon, self.node_budget
-        dedup = self.lambda_sw == 0.0
-        evals = 8
-        hit = False
-        best = (INF, 1 << 32, 1 << 32)
-        best_seq: tuple[int, ...] = ()
-        path = [0] * horizon
-
-        def redundant_zero(parent: int) -> int:
-            return 7 if transitions(parent, 0) <= transitions(parent, 7) else 0
-
-        if previous is not None and len(previous) >= 2:
-            seq = [previous[min(n + 1, len(previous) - 1)] for n in range(horizon)]
-            first = seq[0]
-            total = level1[first][1]
-            i, parent = level1[first][0], first
-            for n in range(1, horizon):
-                if total == INF:
-                    break
-                u = seq[n]
-                fd, fq = self._free(st, *i)
-                ud, uq = st.inputs[n][u]
-                i = (fd + ud, fq + uq)
-                total = _add(total, self._stage(st, i, transitions(parent, u)))
-                counts[n] += 1
-                evals += 1
-                parent = u
-            if total != INF:
-                best, best_seq = (total, transitions(applied, first), first), tuple(seq)
-
-        def descend(i, state: int, acc: float, level: int, root: tuple[int, int]) -> None:
-            nonlocal evals, hit, best, best_seq
-            if evals + 8 > budget:
-                hit = True
-                return
-            evals += 8
-            children = self._expand(st, i, state, level, counts)
-            if level == horizon:
-                total = _add(acc, min(g for _, g, _ in children))
-                key = (total, root[0], root[1])
-                if total != INF and _precedes(key, best):
-                    best = key
-                    path[level - 1] = _best_index(
-                        [(g, n, j) for j, (_, g, n) in enumerate(children)]
-                    )
-                    best_seq = tuple(path)
-                return
-            skip = redundant_zero(state) if dedup else 8
-            for k in sorted(range(8), key=lambda k: (children[k][1], k)):
-                if k == skip:
-                    continue
-                total = _add(acc, children[k][1])
-                if total == INF or not _precedes((total, root[0], root[1]), best):
-                    break
-                path[level - 1] = k
-                descend(children[k][0], k, total, level + 1, root)
-                if hit:
-                    return
-
-        skip = redundant_zero(applied) if dedup else 8
-        for key in sorted((g, n, j) for j, (_, g, n) in enumerate(level1)):
-            j = key[2]
-            if j == skip:
-                continue
-            if key[0] == INF or not _precedes(key, best):
-                break
-            if horizon == 1:
-                best, best_seq = key, (j,)
-            else:
-                path[0] = j
-                descend(level1[j][0], j, key[0], 2, (key[1], j))
-                if hit:
-                    break
-        state = best[2] if best[2] < 8 else 0
-        return state, best[0], best_seq, hit
 
     def _decide_im(self, st: _Step, level1, applied: int, counts: list[int]) -> tuple[int, float]:
         """Eq. 14-21: keep best and second best per node; decide on the last level."""

@@ -167,6 +167,8 @@ impl Controller {
             horizon: self.config.horizon as u8,
             limited: false,
             fault: true,
+            lower_bound: f64::INFINITY,
+            gap: 0.0,
         }
     }
 

@@ -28,6 +28,7 @@ pub mod switching;
 pub use controller::{Controller, Measurement};
 pub use params::{
     ControllerConfig, Cost, Error, ImCost, MotorParams, Strategy, DEFAULT_NODE_BUDGET, MAX_HORIZON,
+    MAX_NODE_BUDGET,
 };
 pub use search::{Decision, Outcome};
 pub use speed::{Eso, SpeedPi};

@@ -102,6 +102,12 @@ impl PredictionModel {
         }
     }
 
+    /// The free response as `A i + (0, -f_q)`: `([a11, a12, a21, a22], f_q)` at one speed
+    /// (the bounds of sphere decoding, `search::bounds`).
+    pub fn matrix(&self, s: &SpeedTerms) -> ([f64; 4], f64) {
+        ([self.a_d, s.b_d, s.c_q, self.a_q], s.f_q)
+    }
+
     /// The prediction with zero voltage: eq. 4-5 without the `G ud`, `H uq` terms.
     #[inline(always)]
     pub fn free_response(&self, s: &SpeedTerms, i: Vector2<f64>) -> Vector2<f64> {

@@ -13,6 +13,12 @@ pub const MAX_HORIZON: usize = 10;
 /// 25 us, inside the 30 us period.
 pub const DEFAULT_NODE_BUDGET: u32 = 4_000;
 
+/// The largest node budget a controller accepts, `2^24` evaluations: a bounded worst case
+/// for any configuration (about 0.1 s per decision at horizon 10), so that a batch call
+/// cannot hold a caller (or Ctrl-C) for seconds per decision. Enough for the exact search
+/// on every closed-loop state measured (`pmsm-fcs bench --sphere-table`).
+pub const MAX_NODE_BUDGET: u32 = 1 << 24;
+
 /// Parameters of a PMSM and its inverter, SI units (paper eq. 1-3, Table 1).
 ///
 /// The controller gets its own copy (its model of the motor), separate from the plant's,
@@ -235,8 +241,8 @@ pub struct ControllerConfig {
     pub angle_offset: f64,
     /// Sphere decoding's node budget: the stage-cost evaluations one decision may make
     /// before it stops and applies the best sequence found (flagged); at least
-    /// `9 * horizon`, so that the warm start and the first dive always fit. Only `Sphere`
-    /// reads it; default [`DEFAULT_NODE_BUDGET`].
+    /// `9 * horizon`, so that the warm start and the first dive always fit, and at most
+    /// [`MAX_NODE_BUDGET`]. Only `Sphere` reads it; default [`DEFAULT_NODE_BUDGET`].
     pub node_budget: u32,
 }
 
@@ -267,11 +273,12 @@ impl ControllerConfig {
             });
         }
         non_negative("lambda_sw", self.lambda_sw)?;
-        if (self.node_budget as usize) < 9 * self.horizon {
+        if (self.node_budget as usize) < 9 * self.horizon || self.node_budget > MAX_NODE_BUDGET {
             return Err(Error::parameter(
                 "node_budget",
                 self.node_budget as f64,
-                "an integer of at least 9 x horizon (the warm start and the first dive)",
+                "an integer of at least 9 x horizon (the warm start and the first dive) and \
+                 at most 16777216 (MAX_NODE_BUDGET)",
             ));
         }
         if !(self.angle_offset >= 0.0 && self.angle_offset <= 1.0) {

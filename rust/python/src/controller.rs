@@ -33,6 +33,13 @@ use pyo3::types::PyTuple;
 /// budget_hit : bool
 ///     Sphere decoding stopped at its node budget and applied the best sequence found
 ///     (possibly not the optimum). Always False for the other strategies.
+/// lower_bound : float
+///     A lower bound on the optimum of the objective: ``cost`` when the search finished,
+///     else the least bound of any node left unexplored when the budget stopped it; so
+///     ``lower_bound <= optimum <= cost``.
+/// gap : float
+///     ``(cost - lower_bound) / cost``: 0 when the decision is proven optimal, ``inf`` when
+///     the budget stopped the search before any feasible sequence was found.
 #[pyclass(frozen, module = "pmsm_fcs")]
 pub struct Decision {
     #[pyo3(get)]
@@ -47,6 +54,10 @@ pub struct Decision {
     sequence: Vec<u8>,
     #[pyo3(get)]
     budget_hit: bool,
+    #[pyo3(get)]
+    lower_bound: f64,
+    #[pyo3(get)]
+    gap: f64,
 }
 
 impl From<core_::Outcome> for Decision {
@@ -60,6 +71,8 @@ impl From<core_::Outcome> for Decision {
             fault: d.fault,
             sequence: o.sequence().to_vec(),
             budget_hit: o.budget_hit,
+            lower_bound: d.lower_bound,
+            gap: d.gap,
         }
     }
 }
@@ -148,8 +161,9 @@ impl Decision {
 ///     Extra fraction of a period in the rotation angle of each horizon step, in [0, 1].
 /// node_budget : int, optional
 ///     Sphere decoding's node budget in stage-cost evaluations per decision (default
-///     ``_core.DEFAULT_NODE_BUDGET``; at least ``9 * horizon``): past it the best sequence
-///     found is applied and the decision has ``budget_hit``. The others ignore it.
+///     ``_core.DEFAULT_NODE_BUDGET``; at least ``9 * horizon``, at most
+///     ``_core.MAX_NODE_BUDGET`` = 2**24): past it the best sequence found is applied and
+///     the decision has ``budget_hit``, ``lower_bound`` and ``gap``. The others ignore it.
 /// cost : {"l1", "l2"}
 ///     The error measure of the stage cost (spec §4): ``"l1"``, the paper's
 ///     ``|id* - id| + |iq* - iq|`` (default), or ``"l2"``, the squared error
@@ -234,6 +248,7 @@ pub fn register_tables(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_COST", core_::Cost::DEFAULT.name())?;
     m.add("DEFAULT_IM_COST", ImCost::DEFAULT.name())?;
     m.add("DEFAULT_NODE_BUDGET", core_::DEFAULT_NODE_BUDGET)?;
+    m.add("MAX_NODE_BUDGET", core_::MAX_NODE_BUDGET)?;
     Ok(())
 }
 
@@ -301,8 +316,8 @@ impl Controller {
                 b,
                 "node_budget",
                 0,
-                u32::MAX as i64,
-                "an integer of at least 9 x horizon, at most 2**32 - 1",
+                core_::MAX_NODE_BUDGET as i64,
+                "an integer of at least 9 x horizon, at most 2**24 (MAX_NODE_BUDGET)",
             )? as u32,
         };
         let config = ControllerConfig {

@@ -430,6 +430,8 @@ pub(crate) fn run<const L: usize>(
                     horizon: 0,
                     limited: false,
                     fault: true,
+                    lower_bound: f64::INFINITY,
+                    gap: 0.0,
                 }));
             let d = o.decision;
             (sequence[l], sequence_len[l]) = (o.sequence, o.sequence_len);

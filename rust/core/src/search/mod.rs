@@ -4,12 +4,14 @@
 //! children of a node and cost them, counting each evaluation as it is made.
 
 mod bnb;
+mod bounds;
 mod full;
 mod im;
 mod single;
 mod sphere;
 
 pub use bnb::decide_bnb;
+pub use bounds::Tail;
 pub use full::{decide_full, decide_full_with};
 pub use im::{decide_im, decide_im_inline};
 pub use single::decide_single;
@@ -44,6 +46,15 @@ pub struct Decision {
     /// A measurement or reference was not finite: nothing was evaluated and the zero
     /// vector with the fewest transitions from the applied state is returned.
     pub fault: bool,
+    /// A lower bound on the optimum of the minimised objective: `cost` when the search
+    /// finished (every strategy but a sphere decoding that hit its budget), else the
+    /// least bound of any node it left unexplored (or `cost`, if smaller). So
+    /// `lower_bound <= optimum <= cost`.
+    pub lower_bound: f64,
+    /// The relative gap `(cost - lower_bound) / cost`: 0 when the decision is proven
+    /// optimal, `+inf` when the budget stopped the search before any feasible sequence
+    /// was found (`cost = +inf`, `lower_bound` finite).
+    pub gap: f64,
 }
 
 /// A decision with what a search over whole sequences reports besides
@@ -81,6 +92,16 @@ impl Outcome {
 }
 
 impl Decision {
+    /// The decision with `lower_bound` (clamped to `cost`) and the `gap` that follows.
+    pub fn bounded(self, lower_bound: f64) -> Self {
+        let lower_bound = min(lower_bound, self.cost);
+        Self {
+            lower_bound,
+            gap: relative_gap(self.cost, lower_bound),
+            ..self
+        }
+    }
+
     /// Total evaluations over all levels.
     pub fn total_evaluations(&self) -> u32 {
         self.evaluations.iter().sum()
@@ -229,6 +250,18 @@ impl<const H: usize> Tree<'_, H> {
         counts: &mut Counts,
     ) -> f64 {
         min8(&self.expand(i, parent, level, counts).g)
+    }
+}
+
+/// `(cost - lower_bound) / cost` for `0 <= lower_bound <= cost`: 0 when they are equal
+/// (also both `+inf`), `+inf` when only the cost is infinite.
+pub fn relative_gap(cost: f64, lower_bound: f64) -> f64 {
+    if lower_bound >= cost {
+        0.0
+    } else if cost == f64::INFINITY {
+        f64::INFINITY
+    } else {
+        (cost - lower_bound) / cost
     }
 }
 
@@ -465,6 +498,8 @@ pub fn finish(
         horizon: horizon as u8,
         limited,
         fault: false,
+        lower_bound: cost,
+        gap: 0.0,
     }
 }
 

@@ -1,58 +1,63 @@
-//! Sphere decoding of the multistep problem (Geyer and Quevedo, "Multistep finite control
-//! set model predictive control for power electronics", IEEE TPEL 29(12), 2014): the
-//! decision of full enumeration (eq. 10-13, same cost, same tie rule of spec §4), up to
-//! horizon 10.
+//! Sphere decoding of the multistep problem: the decision of full enumeration (eq. 10-13,
+//! same cost, same tie rule of spec §4) up to horizon 10, by a depth-first branch and bound
+//! in the manner of Geyer and Quevedo ("Multistep finite control set model predictive
+//! control for power electronics", IEEE TPEL 29(12), 2014), with a bound of its own.
 //!
-//! **Formulation.** With the squared error (`Cost::L2`) the objective over a sequence
-//! `U = (u_1, ..., u_N)` of switching states is an integer least-squares problem. The
-//! prediction (spec §3) is affine in the stacked dq input terms `v_n = B_n u_n`
-//! (`B_n = diag(G, H) Park(theta_n) Clarke Vdc`, a 2x3 matrix on the leg states):
-//! `e_n = (r - A^n i_1) - sum_{m <= n} A^{n-m} v_m`, so
-//! `J(U) = ||Y - L V||^2 + lambda_sw ||Delta S||^2` with `L` block lower triangular
-//! (block (n, m) = `A^{n-m}`) and `Delta S` the leg-state changes: for binary leg states a
-//! transition count is exactly `||s_n - s_{n-1}||^2`, so the paper's switching term is the
-//! `lambda ||Delta u||^2` of Geyer and Quevedo. `L` is already the triangular factor of
-//! their method (`H` in their eq. 17): row block n depends on `u_1..u_n` only, and the
-//! partial distance of the first n blocks, `d_n = sum_{m <= n} ||e_m||^2 (+ switching)`,
-//! is exactly the sum of the first n stage costs, which the tree computes node by node
-//! (same operations as `full`, so the same bits). The integer variables are the state
-//! indices, one per step (the eight leg-state triples of spec §2); a node's children are
-//! the eight states at the next step.
+//! **What it is, and what of Geyer and Quevedo it uses.** The objective over a sequence
+//! `U = (u_1, ..., u_N)` of switching states is `J(U) = sum_n g_n` (spec §4: the tracking
+//! error, l1 or l2, plus `lambda_sw` per leg transition). The prediction (spec §3) is
+//! causal: the stage cost of step n depends on `u_1..u_n` only, so the partial distance
+//! `d_n = g_1 + ... + g_n`, computed node by node with the same operations as `full` (so
+//! the same bits), never exceeds the cost of a completion; this is the triangular structure
+//! that Geyer and Quevedo obtain by factoring the Hessian (their `H`, eq. 17). Taken from
+//! them: the tree over the states of each step, depth first in Schnorr-Euchner order,
+//! entering a node only while its bound is inside the sphere (the radius is the cost of
+//! the best sequence so far), and the first radius from the previous optimum shifted by
+//! one step (Section IV-C). Not taken: their change of variables to the unconstrained
+//! solution. In it a prefix also pays for the *relaxed* error it forces on the later steps,
+//! which is tighter than `d_n` only through the switching term (with `lambda_sw = 0` the
+//! unconstrained problem has zero cost), and it applies to l2 only. Instead every node's
+//! bound adds a lower bound on its cost-to-go that holds for l1 and l2 and at every
+//! `lambda_sw`, also 0 ([`super::bounds`]): two consecutive errors cannot both vanish
+//! unless the input that holds the reference is a vertex of the hexagon, and a dynamic
+//! programme over the eight states adds the switching it forces. So a node at step n has
+//! the bound `beta = max(d_n, (d_n + W_n(u_n)) (1 - 2^-45))`, below the rounded cost of
+//! each completion (strictly, unless it is `d_n`; the margins are in `bounds`).
 //!
-//! **Search.** Depth first, children in increasing partial distance (Schnorr-Euchner
-//! order, ties by index); a child is entered only while its key `(d_n, transitions of
-//! u_1 from u(k), u_1)` precedes the incumbent's, the sphere of radius `d_N` of the best
-//! sequence so far (partial distances never decrease along a path and rounding is
-//! monotone, so no completion of a dropped node could precede). The initial radius is
-//! the cost of the warm start: the previous decision's optimal sequence shifted by one
-//! step, its last state repeated (Geyer and Quevedo, Section IV-C), evaluated along the
-//! tree exactly as the search would. Without a warm start the first dive (greedy) sets it.
-//! The current limit is a constraint: a node beyond it has partial distance `+inf` and
-//! is never entered. The minimum over a last level's eight leaves is taken without
-//! ordering them, and a node whose cheapest child is already outside the sphere (most
-//! nodes) is left before its children are ordered. The order of the children is found by
-//! branches (an insertion sort), not computed as data: the search is a chain of dependent
-//! nodes, and the next node's current is then known once the branches are predicted,
-//! where a branch-free selection (measured: 10-25 % slower) makes every node wait for
-//! the previous one's costs.
+//! **Search.** Children in increasing bound (ties by index); a child is entered only while
+//! its key `(beta, transitions of u_1 from u(k), u_1)` precedes the incumbent's (no
+//! completion of a dropped node could). The first radius is the best of: the previous
+//! decision's optimal sequence shifted by one step, its last state re-chosen among the
+//! eight (when the budget leaves room for the first dive after it; else repeated),
+//! evaluated along the tree exactly as the search would; and the first dive, which is
+//! greedy in the order of the bounds. The current limit is a constraint: a node beyond it
+//! has partial distance `+inf` and is never entered. The minimum over a last level's eight
+//! leaves is taken without ordering them, and a node whose least child bound is already
+//! outside the sphere (most nodes) is left before its children are ordered. The order of
+//! the children is found by branches (an insertion sort), not computed as data: the search
+//! is a chain of dependent nodes, and the next node's current is then known once the
+//! branches are predicted, where a branch-free selection (measured: 10-25 % slower) makes
+//! every node wait for the previous one's costs.
 //!
-//! **`lambda_sw = 0`.** V0 and V7 apply the same (zero) voltage, so with no switching
-//! cost the common-mode direction `(1, 1, 1)` of the leg states has no cost: the two zero
-//! vectors have bit-identical subtrees (their input terms are both exactly 0), the
-//! Hessian of the least-squares problem is singular along it, and a decoder over leg
-//! states would see a zero pivot. Here the search enters only one of the two below each
-//! node, the one with fewer transitions from the parent (the other's sequences have the
-//! same sums and, at level 1, more transitions: they can never precede). With
-//! `lambda_sw > 0` both are searched (their switching terms differ).
+//! **`lambda_sw = 0`.** V0 and V7 apply the same (zero) voltage, so with no switching cost
+//! the two zero vectors have bit-identical subtrees (their input terms are both exactly 0):
+//! the search enters only one of the two below each node, the one with fewer transitions
+//! from the parent (the other's sequences have the same sums and, at level 1, more
+//! transitions: they can never precede). With `lambda_sw > 0` both are searched.
 //!
-//! **Budget.** The worst case is bounded by a node budget in stage-cost evaluations
-//! (eight per expanded node, one per step of the warm start): before expanding a node the
-//! search checks that eight more fit; when they do not, it stops, applies the best
-//! sequence found (the warm start or a better one) and flags the decision
-//! (`Outcome::budget_hit`). If no feasible sequence was found by then the limit fallback
-//! applies and `limited` is set. Without a budget hit the decision is exact.
+//! **Budget and certificate.** The worst case is bounded by a node budget in stage-cost
+//! evaluations (eight per expanded node, one per step of the warm start, eight for its
+//! re-chosen last state): before expanding a node the search checks that eight more fit;
+//! when they do not, it stops, applies the best sequence found and flags the decision
+//! (`Outcome::budget_hit`). A budget hit does not say the decision is suboptimal: the
+//! certificate does. `Decision::lower_bound` is the least bound of the nodes left
+//! unexplored (the node that did not fit and, at each level of the path, the next sibling
+//! in order, which has the least bound of those not entered), or the cost if smaller, so
+//! `lower_bound <= optimum <= cost`, and `gap = (cost - lower_bound) / cost` is 0 exactly
+//! when the search finished or proved the incumbent optimal anyway. If no feasible
+//! sequence was found by then the limit fallback applies and `limited` is set.
 
-use super::{finish, first_in_order, min8, precedes, Counts, Outcome, Tree};
+use super::{finish, first_in_order, min, min8, precedes, Counts, Outcome, Tail, Tree};
 use crate::params::MAX_HORIZON;
 use crate::switching::{transitions, N_STATES};
 use nalgebra::Vector2;
@@ -88,6 +93,8 @@ fn redundant_zero(parent: usize) -> usize {
 
 struct Search<'t, 'a, const H: usize> {
     tree: &'t Tree<'a, H>,
+    /// The cost-to-go bounds of this decision (`search::bounds`).
+    tail: Tail,
     best: Key,
     best_seq: [u8; H],
     path: [u8; H],
@@ -95,23 +102,27 @@ struct Search<'t, 'a, const H: usize> {
     evaluations: u32,
     budget: u32,
     hit: bool,
+    /// The least bound of the nodes left unexplored when the budget stopped the search.
+    lower: f64,
     /// `lambda_sw = 0`: enter one zero vector per node only.
     dedup: bool,
 }
 
 impl<const H: usize> Search<'_, '_, H> {
-    /// Explores the children of a node at step `level` (>= 2) below level-1 state
-    /// `root` (with `root_t` transitions from u(k)); `acc` is the node's partial distance.
+    /// Explores the children (at step `level` >= 2) of a node in `state` below level-1
+    /// state `root` (with `root.0` transitions from u(k)); `acc` is the node's partial
+    /// distance and `bound` its bound.
     fn descend<const SAT: bool>(
         &mut self,
         i: Vector2<f64>,
         state: usize,
-        acc: f64,
+        (acc, bound): (f64, f64),
         level: usize,
         root: (u32, usize),
     ) {
         if self.evaluations + N_STATES as u32 > self.budget {
             self.hit = true;
+            self.lower = min(self.lower, bound);
             return;
         }
         self.evaluations += N_STATES as u32;
@@ -133,33 +144,72 @@ impl<const H: usize> Search<'_, '_, H> {
         } else {
             N_STATES
         };
-        let g: [f64; N_STATES] = core::array::from_fn(|j| {
+        let sum: [f64; N_STATES] = core::array::from_fn(|j| {
             if j == skip {
                 f64::INFINITY
             } else {
-                children.g[j]
+                self.tree.cost.add_if::<SAT>(acc, children.g[j])
             }
         });
-        // The cheapest child first: when it is outside the sphere (the common case), so are
-        // the rest, and the node is left without ordering them.
-        let sum = self.tree.cost.add_if::<SAT>(acc, min8(&g));
-        if sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best) {
+        let beta: [f64; N_STATES] = core::array::from_fn(|j| self.tail.node(sum[j], level, j));
+        // The child of least bound first: when it is outside the sphere (the common case),
+        // so are the rest, and the node is left before its children are ordered.
+        let least = min8(&beta);
+        if least == f64::INFINITY || !precedes((least, root.0, root.1), self.best) {
             return;
         }
-        for (n, k) in sorted_by(|k| (g[k], 0, k)).into_iter().enumerate() {
-            let sum = self.tree.cost.add_if::<SAT>(acc, g[k]);
-            // Sorted ascending: once one child is outside the sphere, so are the rest. The
+        let order = sorted_by(|k| (beta[k], 0, k));
+        for (n, &k) in order.iter().enumerate() {
+            // Sorted by bound: once one child is outside the sphere, so are the rest. The
             // first one is inside (tested above).
-            if n > 0 && (sum == f64::INFINITY || !precedes((sum, root.0, root.1), self.best)) {
+            let b = beta[k];
+            if n > 0 && (b == f64::INFINITY || !precedes((b, root.0, root.1), self.best)) {
                 break;
             }
             self.path[level - 1] = k as u8;
             let next = Vector2::new(children.i_d[k], children.i_q[k]);
-            self.descend::<SAT>(next, k, sum, level + 1, root);
+            self.descend::<SAT>(next, k, (sum[k], b), level + 1, root);
             if self.hit {
+                // The siblings not entered: the next one has the least bound of them.
+                if n + 1 < N_STATES {
+                    self.lower = min(self.lower, beta[order[n + 1]]);
+                }
                 return;
             }
         }
+    }
+
+    /// The cost of `seq` (evaluated along the tree exactly as the search would, one
+    /// evaluation per step after the first), its last state re-chosen among the eight
+    /// (eight evaluations) when `rechoose`; `+inf` when it breaks the limit.
+    fn evaluate(&mut self, level1: &super::Children, seq: &mut [u8; H], rechoose: bool) -> f64 {
+        let tree = self.tree;
+        let first = seq[0] as usize;
+        let mut sum = level1.g[first];
+        let mut i = Vector2::new(level1.i_d[first], level1.i_q[first]);
+        let mut parent = first;
+        for n in 1..H {
+            if sum == f64::INFINITY {
+                break;
+            }
+            if rechoose && n == H - 1 {
+                let last = tree.expand(i, parent, H, &mut self.counts);
+                self.evaluations += N_STATES as u32;
+                seq[n] = first_in_order(&last.g, parent, 0) as u8;
+                return tree.cost.add(sum, min8(&last.g));
+            }
+            let u = seq[n] as usize;
+            let f = tree.model.free_response(&tree.speed, i);
+            let step = &tree.inputs[n];
+            i = Vector2::new(f.x + step.d[u], f.y + step.q[u]);
+            sum = tree
+                .cost
+                .add(sum, tree.cost.stage(i, transitions(parent, u)));
+            self.counts.0[n] += 1;
+            self.evaluations += 1;
+            parent = u;
+        }
+        sum
     }
 }
 
@@ -178,6 +228,7 @@ pub fn decide_sphere<const H: usize>(
     let level1 = tree.expand(i1, applied, 1, &mut counts);
     let mut s = Search {
         tree,
+        tail: Tail::of(tree),
         best: NONE,
         best_seq: [0; H],
         path: [0; H],
@@ -185,31 +236,18 @@ pub fn decide_sphere<const H: usize>(
         evaluations: N_STATES as u32,
         budget,
         hit: false,
+        lower: f64::INFINITY,
         dedup,
     };
     if previous.len() >= 2 {
-        // The previous optimum shifted by one step, its last state repeated.
-        let seq: [u8; H] = core::array::from_fn(|n| previous[(n + 1).min(previous.len() - 1)]);
-        let first = seq[0] as usize;
-        let mut sum = level1.g[first];
-        let mut i = Vector2::new(level1.i_d[first], level1.i_q[first]);
-        let mut parent = first;
-        for (n, &u) in seq.iter().enumerate().skip(1) {
-            if sum == f64::INFINITY {
-                break;
-            }
-            let u = u as usize;
-            let f = tree.model.free_response(&tree.speed, i);
-            let step = &tree.inputs[n];
-            i = Vector2::new(f.x + step.d[u], f.y + step.q[u]);
-            sum = tree
-                .cost
-                .add(sum, tree.cost.stage(i, transitions(parent, u)));
-            s.counts.0[n] += 1;
-            s.evaluations += 1;
-            parent = u;
-        }
+        // The previous optimum shifted by one step, its last state re-chosen when the
+        // budget leaves room for the first dive after it (else repeated).
+        let mut seq: [u8; H] = core::array::from_fn(|n| previous[(n + 1).min(previous.len() - 1)]);
+        let dive = N_STATES as u32 * H as u32;
+        let rechoose = H >= 2 && s.evaluations + (H as u32 - 2) + dive <= budget;
+        let sum = s.evaluate(&level1, &mut seq, rechoose);
         if sum != f64::INFINITY {
+            let first = seq[0] as usize;
             s.best = (sum, transitions(applied, first), first);
             s.best_seq = seq;
         }
@@ -219,8 +257,10 @@ pub fn decide_sphere<const H: usize>(
     } else {
         N_STATES
     };
-    let key1 = |j: usize| (level1.g[j], transitions(applied, j), j);
-    for j in sorted_by(key1) {
+    let beta1: [f64; N_STATES] = core::array::from_fn(|j| s.tail.node(level1.g[j], 1, j));
+    let key1 = |j: usize| (beta1[j], transitions(applied, j), j);
+    let order = sorted_by(key1);
+    for (n, &j) in order.iter().enumerate() {
         if j == skip {
             continue;
         }
@@ -234,19 +274,29 @@ pub fn decide_sphere<const H: usize>(
         } else {
             s.path[0] = j as u8;
             let i = Vector2::new(level1.i_d[j], level1.i_q[j]);
+            let node = (level1.g[j], key.0);
             // The saturation test is compiled in only where costs may overflow.
             if tree.cost.saturate {
-                s.descend::<true>(i, j, key.0, 2, (key.1, j));
+                s.descend::<true>(i, j, node, 2, (key.1, j));
             } else {
-                s.descend::<false>(i, j, key.0, 2, (key.1, j));
+                s.descend::<false>(i, j, node, 2, (key.1, j));
             }
             if s.hit {
+                for &k in &order[n + 1..] {
+                    if k != skip {
+                        s.lower = min(s.lower, beta1[k]);
+                        break;
+                    }
+                }
                 break;
             }
         }
     }
     let state = if s.best.2 < N_STATES { s.best.2 } else { 0 };
-    let decision = finish(&level1, applied, state, s.best.0, s.counts, H);
+    let mut decision = finish(&level1, applied, state, s.best.0, s.counts, H);
+    if s.hit {
+        decision = decision.bounded(s.lower);
+    }
     let mut sequence = [0u8; MAX_HORIZON];
     let len = if decision.limited {
         sequence[0] = decision.state;

@@ -21,3 +21,67 @@ impl Rng {
         (self.uniform() * 8.0) as u8
     }
 }
+
+use nalgebra::Vector2;
+use pmsm_fcs_core::cost::{free_limit, may_overflow, CostTerms};
+use pmsm_fcs_core::math::sin_cos;
+use pmsm_fcs_core::model::{PredictionModel, SpeedTerms, StepInputs};
+use pmsm_fcs_core::search::Tree;
+use pmsm_fcs_core::switching::{N_STATES, TRANSITIONS};
+use pmsm_fcs_core::{Controller, Measurement};
+
+/// What a decision's prediction tree borrows, built as the controller builds it (the sphere
+/// tests search it with decoders of their own).
+pub struct TreeParts<const H: usize> {
+    pub model: PredictionModel,
+    pub speed: SpeedTerms,
+    pub inputs: [StepInputs; H],
+    pub cost: CostTerms,
+    pub switching: [[f64; N_STATES]; N_STATES],
+    pub lambda_zero: bool,
+    /// `i(k+1)`, the current after the delay compensation.
+    pub i1: Vector2<f64>,
+}
+
+impl<const H: usize> TreeParts<H> {
+    pub fn new(c: &Controller, m: &Measurement) -> Self {
+        let (motor, cfg) = (c.motor(), c.config());
+        let model = PredictionModel::new(motor, cfg.ts);
+        let speed = model.at_speed(m.w_e);
+        let (sin_t, cos_t) = sin_cos(m.theta_e);
+        let applied = m.applied as usize;
+        let i1 = model.compensate_delay(&speed, Vector2::new(m.i_d, m.i_q), applied, cos_t, sin_t);
+        let (inputs, finite) = model.horizon_inputs::<H>(m.w_e, cos_t, sin_t, cfg.angle_offset);
+        let reference = Vector2::new(m.i_d_ref, m.i_q_ref);
+        Self {
+            model,
+            speed,
+            inputs,
+            cost: CostTerms {
+                reference,
+                i_max: motor.i_max,
+                lambda_sw: cfg.lambda_sw,
+                kind: cfg.cost,
+                saturate: may_overflow(reference, motor.i_max, cfg.lambda_sw, cfg.cost, H),
+                free_limit: if finite {
+                    free_limit(motor.i_max, model.input_bound())
+                } else {
+                    Vector2::new(f64::NAN, f64::NAN)
+                },
+            },
+            switching: TRANSITIONS.map(|row| row.map(|n| cfg.lambda_sw * n as f64)),
+            lambda_zero: cfg.lambda_sw == 0.0,
+            i1,
+        }
+    }
+
+    pub fn tree(&self) -> Tree<'_, H> {
+        Tree {
+            model: &self.model,
+            speed: self.speed,
+            inputs: self.inputs,
+            cost: self.cost,
+            switching: (!self.lambda_zero).then_some(&self.switching),
+        }
+    }
+}

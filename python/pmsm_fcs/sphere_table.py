@@ -1,0 +1,171 @@
+"""The honest table of sphere decoding: how often the budgeted search is not optimal, how
+far from the optimum it says it may be, and what it costs in evaluations and time.
+
+For each horizon N and switching weight of the reproduction's grid (``lambda_sw = c di_1``,
+:data:`pmsm_fcs.experiments.pareto.C_GRID` at ``ts = 30 us``), sphere decoding with the l2
+cost runs warm-started as a drive runs it (each decision gets the previous decision's
+sequence) over two windows of consecutive closed-loop states from the bench's recorded run
+(:func:`pmsm_fcs.bench.record_states`): the start-up with the current at its limit and the
+steady state under the 5 N m load. Each decision is compared with the exact search on the
+same measurement and warm start (``node_budget = MAX_NODE_BUDGET``, which must finish:
+``exact_unfinished`` counts the decisions where it did not). Reported per cell:
+
+- ``evaluations`` and ``time_ns`` (in-core, timed inside Rust by ``_time_decisions`` over
+  ``passes`` passes through the windows, the clock's median overhead subtracted): mean,
+  p99, p99.9, max;
+- ``budget_hit``: the share of decisions stopped by the budget;
+- ``suboptimal``: the share whose cost exceeds the exact optimum's, and ``unflagged``, the
+  number of those with ``gap == 0`` (must be 0: a gap of 0 is a proof of optimality);
+- ``gap``: the mean, p99 and worst relative gap, and the share with ``gap > 0``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Optional
+
+import numpy as np
+
+from . import _core
+
+STATE_FIELDS = ("i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref", "applied")
+#: The windows of consecutive recorded periods [s]: start-up at the limit, steady under load.
+WINDOWS = {"start-up": 0.010, "steady": 0.280}
+
+
+def windows(states: dict[str, np.ndarray], length: int, ts: float = 30e-6) -> dict[str, slice]:
+    """The two windows of ``length`` consecutive periods (:data:`WINDOWS`)."""
+    out = {}
+    for name, t0 in WINDOWS.items():
+        k0 = min(int(round(t0 / ts)), len(states["i_d"]) - length)
+        out[name] = slice(k0, k0 + length)
+    return out
+
+
+def _stats(x: np.ndarray, prefix: str = "") -> dict[str, float]:
+    x = np.asarray(x, dtype=np.float64)
+    p99, p999 = np.percentile(x, [99.0, 99.9])
+    return {
+        f"{prefix}mean": float(x.mean()),
+        f"{prefix}p99": float(p99),
+        f"{prefix}p99_9": float(p999),
+        f"{prefix}max": float(x.max()),
+    }
+
+
+def gap_stats(gaps: np.ndarray) -> dict[str, float]:
+    """Mean, p99 and worst of the relative gaps, and the share above 0 (``inf`` gaps, no
+    feasible sequence found within the budget, count as worst)."""
+    g = np.asarray(gaps, dtype=np.float64)
+    return {
+        "mean": float(g.mean()) if len(g) else 0.0,
+        "p99": float(np.percentile(g, 99.0)) if len(g) else 0.0,
+        "worst": float(g.max()) if len(g) else 0.0,
+        "share_positive": float(np.mean(g > 0.0)) if len(g) else 0.0,
+    }
+
+
+def chain(ctrl: Any, states: dict[str, np.ndarray], sl: slice, exact: Any = None):
+    """The decisions of ``ctrl`` over the window, warm-started as a drive (and, with
+    ``exact``, the exact decision on the same measurement and warm start)."""
+    rows = list(zip(*(states[k][sl].tolist() for k in STATE_FIELDS)))
+    previous: Optional[tuple[int, ...]] = None
+    out = []
+    for m in rows:
+        d = ctrl.decide(*m[:6], int(m[6]), previous=previous)
+        e = exact.decide(*m[:6], int(m[6]), previous=previous) if exact is not None else None
+        out.append((d, e))
+        previous = d.sequence
+    return out
+
+
+def cell(motor: Any, horizon: int, lambda_sw: float, budget: int,
+         states: dict[str, np.ndarray], wins: dict[str, slice], passes: int = 20,
+         timed: bool = True) -> dict[str, Any]:  # fmt: skip
+    """One row of the table (module docstring)."""
+    kw = dict(strategy="sphere", horizon=horizon, lambda_sw=lambda_sw, cost="l2")
+    ctrl = _core.Controller(motor, node_budget=budget, **kw)
+    exact = _core.Controller(motor, node_budget=_core.MAX_NODE_BUDGET, **kw)
+    pairs = [p for sl in wins.values() for p in chain(ctrl, states, sl, exact)]
+    evals = np.array([d.total_evaluations for d, _ in pairs], dtype=np.float64)
+    hit = np.array([d.budget_hit for d, _ in pairs])
+    gaps = np.array([d.gap for d, _ in pairs])
+    sub = np.array([d.cost > e.cost for d, e in pairs])
+    row: dict[str, Any] = {
+        "horizon": horizon,
+        "lambda_sw": lambda_sw,
+        "node_budget": budget,
+        "decisions": len(pairs),
+        "evaluations": _stats(evals),
+        "budget_hit": float(hit.mean()),
+        "suboptimal": float(sub.mean()),
+        "unflagged": int(np.sum(sub & (gaps == 0.0))),
+        "exact_unfinished": int(sum(e.budget_hit for _, e in pairs)),
+        "gap": gap_stats(gaps),
+    }
+    if timed:
+        per_call = []
+        for sl in wins.values():
+            arrays = [np.ascontiguousarray(states[k][sl]) for k in STATE_FIELDS]
+            n = len(arrays[0])
+            raw = _core._time_decisions(ctrl, *arrays, passes * n, n)
+            clock = float(np.median(np.asarray(raw["clock_ns"], dtype=np.float64)))
+            per_call.append(np.maximum(np.asarray(raw["per_call_ns"], np.float64) - clock, 0))
+        row["time_ns"] = _stats(np.concatenate(per_call))
+    return row
+
+
+def lambdas(motor: Any, ts: float = 30e-6) -> list[float]:
+    """The reproduction's switching weights at ``ts`` (``c di_1`` for c in C_GRID)."""
+    from .experiments.pareto import C_GRID, lambda_sw
+
+    return [lambda_sw(motor, ts, c) for c in C_GRID]
+
+
+def table(states: dict[str, np.ndarray], horizons=range(1, 11), length: int = 200,
+          budget: Optional[int] = None, passes: int = 20,
+          say: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:  # fmt: skip
+    """Every cell of the table (N x lambda), at the default budget unless ``budget``."""
+    motor = _core.MotorParams.paper()
+    wins = windows(states, length)
+    budget = _core.DEFAULT_NODE_BUDGET if budget is None else budget
+    rows = []
+    for h in horizons:
+        for lam in lambdas(motor):
+            say(f"sphere table: N = {h}, lambda_sw = {lam:.3f}")
+            rows.append(cell(motor, h, lam, budget, states, wins, passes))
+    return rows
+
+
+def frontier(states: dict[str, np.ndarray], budgets=(500, 1000, 2000, 4000, 8000, 16000),
+             horizon: int = 10, length: int = 200, passes: int = 20,
+             say: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:  # fmt: skip
+    """How the budget trades time against optimality at one horizon: the cell at each
+    budget and each lambda of the grid."""
+    motor = _core.MotorParams.paper()
+    wins = windows(states, length)
+    rows = []
+    for b in budgets:
+        for lam in lambdas(motor):
+            say(f"sphere frontier: budget {b}, lambda_sw = {lam:.3f}")
+            rows.append(cell(motor, horizon, lam, b, states, wins, passes))
+    return rows
+
+
+def format_rows(rows: list[dict[str, Any]]) -> str:
+    """The table as Markdown."""
+    head = (
+        "| N | lambda_sw | budget | evaluations mean / p99 / p99.9 / max | "
+        "time [us] mean / p99 / p99.9 / max | budget hit | not optimal | gap mean / worst |"
+    )
+    lines = [head, "|" + "---|" * 8]
+    for r in rows:
+        e, g = r["evaluations"], r["gap"]
+        t = r.get("time_ns")
+        tt = " / ".join(f"{t[k] / 1e3:.1f}" for k in ("mean", "p99", "p99_9", "max")) if t else "-"
+        lines.append(
+            f"| {r['horizon']} | {r['lambda_sw']:.3f} | {r['node_budget']} | "
+            f"{e['mean']:.0f} / {e['p99']:.0f} / {e['p99_9']:.0f} / {e['max']:.0f} | {tt} | "
+            f"{100 * r['budget_hit']:.1f} % | {100 * r['suboptimal']:.1f} % | "
+            f"{100 * g['mean']:.2f} % / {100 * g['worst']:.1f} % |"
+        )
+    return "\n".join(lines)
