@@ -62,8 +62,9 @@
 #define PMSM_FCS_DEFAULT_NODE_BUDGET 4000
 
 // Version of this ABI; it changes whenever a struct's layout or a signature changes
-// (2: sphere decoding, the cost option L1/L2, `node_budget`, the decision's sequence).
-#define PMSM_FCS_ABI_VERSION 2
+// (2: sphere decoding, the cost option L1/L2, `node_budget`, the decision's sequence;
+// 3: the decision's `lower_bound` and `gap`).
+#define PMSM_FCS_ABI_VERSION 3
 
 // Capacity of `PmsmFcsError.message`, its terminating NUL included.
 #define PMSM_FCS_MESSAGE_CAPACITY 192
@@ -202,6 +203,12 @@ typedef struct PmsmFcsDecision {
   // Sphere decoding stopped at its node budget and applied the best sequence found,
   // which may not be the optimum. Always false for the other strategies.
   bool budget_hit;
+  // A lower bound on the optimum: `cost` when the search finished, else the least bound
+  // of the nodes it left unexplored; `lower_bound <= optimum <= cost`.
+  double lower_bound;
+  // `(cost - lower_bound) / cost`: 0 when proven optimal, +inf when the budget stopped
+  // the search before any feasible sequence was found.
+  double gap;
 } PmsmFcsDecision;
 
 // Storage for one speed PI (private contents). It carries state: one per drive, used

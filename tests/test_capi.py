@@ -87,7 +87,7 @@ def configs() -> list[tuple[str, pf.MotorParams, dict]]:
                                                 "node_budget": 300, "warm": "chain"}),
         ("sphere-5-budget-100", PAPER, {"strategy": "sphere", "horizon": 5, "node_budget": 100}),
         ("sphere-3-l2-budget-large", PAPER, {"strategy": "sphere", "horizon": 3, "cost": "l2",
-                                             "node_budget": 4_000_000_000}),
+                                             "node_budget": 16_777_216}),
         # Given warm starts of every length (none, one state, past the horizon), also to
         # the strategies that ignore them.
         ("sphere-5-given", PAPER, {"strategy": "sphere", "horizon": 5, "warm": "given"}),
@@ -404,7 +404,8 @@ def test_the_shared_library_decides_through_ctypes():
                     ("cost", ctypes.c_double), ("evaluations", ctypes.c_uint32 * 10),
                     ("sequence_len", ctypes.c_uint32), ("sequence", ctypes.c_uint8 * 10),
                     ("limited", ctypes.c_bool), ("fault", ctypes.c_bool),
-                    ("budget_hit", ctypes.c_bool)]  # fmt: skip
+                    ("budget_hit", ctypes.c_bool), ("lower_bound", ctypes.c_double),
+                    ("gap", ctypes.c_double)]  # fmt: skip
 
     motor, config, decision = Motor(), Config(), Decision()
     ctrl = (ctypes.c_uint64 * (size // 8))()

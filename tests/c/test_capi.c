@@ -194,7 +194,7 @@ static void test_errors(void) {
         CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_ERR_PARAMETER,
               "budget");
         CHECK(strcmp(err.message, "node_budget = 44 is not allowed: expected 0 (the default, "
-                                  "4000) or at least 9 x horizon = 45") == 0,
+                                  "4000) or at least 9 x horizon = 45, at most 16777216") == 0,
               "%s", err.message);
         bad.node_budget = 45;
         CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_OK, "%s",

@@ -46,7 +46,9 @@ commit. Nothing here asserts a speed; targets belong to the benchmarks' readers.
 The package, imported in one direction (each module from those above it in this list only):
 :mod:`~pmsm_fcs.bench.spec` (what to measure), :mod:`~pmsm_fcs.bench.states` (the recorded
 inputs), :mod:`~pmsm_fcs.bench.timing` (clocks and statistics),
-:mod:`~pmsm_fcs.bench.families` (what each strategy family builds and adds to its rows),
+:mod:`~pmsm_fcs.bench.sphere` (sphere decoding's certificate and the honest table of
+``--sphere-table``), :mod:`~pmsm_fcs.bench.families` (what each strategy family builds and
+adds to its rows),
 :mod:`~pmsm_fcs.bench.measure` (one strategy's row), :mod:`~pmsm_fcs.bench.machine` (the
 header), :mod:`~pmsm_fcs.bench.simd` (``--simd-compare``), :mod:`~pmsm_fcs.bench.run` (the
 document), :mod:`~pmsm_fcs.bench.table` (its tables), :mod:`~pmsm_fcs.bench.cbuild`,

@@ -52,6 +52,13 @@ def register(subparsers: Any) -> None:
     p.add_argument("--capi", action="store_true",
                    help="also time each decision through the C API (needs a source checkout, "
                    "cargo and cc)")  # fmt: skip
+    p.add_argument("--sphere-table", action="store_true",
+                   help="also measure sphere decoding against the exact search: N = 1..10 "
+                   "at each switching weight of the reproduction's grid, and the budget's "
+                   "frontier at N = 10 (about a minute; --quick: seconds)")  # fmt: skip
+    p.add_argument("--sphere-figure", metavar="FILE", default=None,
+                   help="with --sphere-table: the frontier's figure (budget against p99.9 "
+                   "and share not optimal at N = 10), needs matplotlib")  # fmt: skip
     p.set_defaults(func=main)
 
 
@@ -76,6 +83,12 @@ def main(args: Any) -> int:
                             simd_compare=getattr(args, "simd_compare", False))  # fmt: skip
         finally:
             _core.set_simd_level(previous)
+        if getattr(args, "sphere_table", False):
+            from . import sphere
+
+            doc["sphere_table"] = sphere.run(args.quick, say)
+            if getattr(args, "sphere_figure", None):
+                sphere.plot_frontier(doc, args.sphere_figure)
         if getattr(args, "capi", False):
             from . import capi
 
@@ -113,4 +126,8 @@ def format_report(doc: dict[str, Any]) -> str:
         from . import capi
 
         text += capi.format_section(doc)
+    if "sphere_table" in doc:
+        from . import sphere
+
+        text += sphere.format_section(doc)
     return text

@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import _core, reference
 from .spec import Spec
+from .sphere import optimality
 
 #: The control period the bench's controllers are built for [s] (the paper's).
 TS = 30e-6
@@ -58,7 +59,10 @@ def fcs_reference(spec: Spec, ts: float) -> Any:
 FCS = Family(controller=fcs_controller, reference=fcs_reference)
 
 #: Families measured otherwise than :data:`FCS`: strategy name -> :class:`Family`.
-FAMILIES: dict[str, Family] = {}
+FAMILIES: dict[str, Family] = {
+    # Sphere decoding adds its certificate: the gap and the share not optimal.
+    "sphere": Family(controller=fcs_controller, reference=fcs_reference, extras=(optimality,)),
+}
 
 
 def family(spec: Spec) -> Family:

@@ -68,8 +68,9 @@ pub const PMSM_FCS_MAX_HORIZON: usize = 10;
 /// evaluations per decision (about 25 us at horizon 10 on the project's bench machine).
 pub const PMSM_FCS_DEFAULT_NODE_BUDGET: u32 = 4000;
 /// Version of this ABI; it changes whenever a struct's layout or a signature changes
-/// (2: sphere decoding, the cost option L1/L2, `node_budget`, the decision's sequence).
-pub const PMSM_FCS_ABI_VERSION: u32 = 2;
+/// (2: sphere decoding, the cost option L1/L2, `node_budget`, the decision's sequence;
+/// 3: the decision's `lower_bound` and `gap`).
+pub const PMSM_FCS_ABI_VERSION: u32 = 3;
 /// Capacity of `PmsmFcsError.message`, its terminating NUL included.
 pub const PMSM_FCS_MESSAGE_CAPACITY: usize = 192;
 

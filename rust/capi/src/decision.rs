@@ -14,6 +14,8 @@ const FAILED: PmsmFcsDecision = PmsmFcsDecision {
     limited: false,
     fault: true,
     budget_hit: false,
+    lower_bound: f64::INFINITY,
+    gap: 0.0,
 };
 
 /// The body of both decide calls: `previous` is the warm start (empty: none);
@@ -60,6 +62,8 @@ unsafe fn decide_into(
                 limited: d.limited,
                 fault: d.fault,
                 budget_hit: o.budget_hit,
+                lower_bound: d.lower_bound,
+                gap: d.gap,
             };
             PMSM_FCS_OK
         }

@@ -44,7 +44,9 @@ impl fmt::Display for Message {
             Message::NodeBudget(got, min) => write!(
                 f,
                 "node_budget = {got} is not allowed: expected 0 (the default, \
-                 {PMSM_FCS_DEFAULT_NODE_BUDGET}) or at least 9 x horizon = {min}"
+                 {PMSM_FCS_DEFAULT_NODE_BUDGET}) or at least 9 x horizon = {min}, at most \
+                 {}",
+                pmsm_fcs_core::MAX_NODE_BUDGET
             ),
             Message::ConfigSize(got, want) => write!(
                 f,

@@ -106,6 +106,12 @@ pub struct PmsmFcsDecision {
     /// Sphere decoding stopped at its node budget and applied the best sequence found,
     /// which may not be the optimum. Always false for the other strategies.
     pub budget_hit: bool,
+    /// A lower bound on the optimum: `cost` when the search finished, else the least bound
+    /// of the nodes it left unexplored; `lower_bound <= optimum <= cost`.
+    pub lower_bound: f64,
+    /// `(cost - lower_bound) / cost`: 0 when proven optimal, +inf when the budget stopped
+    /// the search before any feasible sequence was found.
+    pub gap: f64,
 }
 
 /// A detailed error: the code, and a NUL-terminated message naming the argument, its value

@@ -28,11 +28,14 @@
 //! **Rounding.** The search compares rounded sums, so the bound carries margins: the
 //! computed errors obey the pair relation up to a perturbation of norm below `2^-40 S`
 //! (`S` bounds every current, reference, free response and input term involved; a few
-//! roundings of `eps S` each), which costs `q` at most `2^-40 (q + S^2)` (l2, as `2 sqrt(q) d <= d (q/S
-//! + S)`) or `2^-40 S` (l1); a relative `2^-20` covers the rounding of the bound and of
+//! roundings of `eps S` each), which costs `q` at most `2^-40 (q + S^2)` (l2, as
+//! `2 sqrt(q) d <= d (q / S + S)`) or `2^-40 S` (l1); a relative `2^-20` covers the
+//! rounding of the bound and of
 //! the stage costs, and [`Tail::node`] keeps a relative `2^-45` below the rounded sum of
-//! any completion (ten additions err by less than `2^-49`). Decisions whose scale `S^2`
-//! is not finite get no bound (0); a pair bound that is not finite is 0.
+//! any completion (ten additions err by less than `2^-49`).
+//!
+//! Decisions whose scale `S^2` is not finite get no bound (0); a pair bound that is not
+//! finite is 0.
 
 use super::{min, Tree};
 use crate::math::{abs, sqrt};
@@ -97,10 +100,9 @@ impl Tail {
         let pair = PairBound::new(a, cost.kind, scale);
         // half[k - 1][u] = q_k(u) / 2.
         let mut half = [[0.0; N_STATES]; MAX_HORIZON];
-        for (k, step) in tree.inputs.iter().enumerate() {
-            for u in 0..N_STATES {
-                let b = Vector2::new(step.d[u] - w.x, step.q[u] - w.y);
-                half[k][u] = 0.5 * pair.at(b);
+        for (row, step) in half.iter_mut().zip(&tree.inputs) {
+            for (u, h) in row.iter_mut().enumerate() {
+                *h = 0.5 * pair.at(Vector2::new(step.d[u] - w.x, step.q[u] - w.y));
             }
         }
         let mut tail = Self::NONE;

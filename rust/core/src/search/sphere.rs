@@ -188,6 +188,7 @@ impl<const H: usize> Search<'_, '_, H> {
         let mut sum = level1.g[first];
         let mut i = Vector2::new(level1.i_d[first], level1.i_q[first]);
         let mut parent = first;
+        #[allow(clippy::needless_range_loop)] // seq[n] is read, or re-chosen at the end
         for n in 1..H {
             if sum == f64::INFINITY {
                 break;

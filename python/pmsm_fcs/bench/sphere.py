@@ -1,5 +1,7 @@
-"""The honest table of sphere decoding: how often the budgeted search is not optimal, how
-far from the optimum it says it may be, and what it costs in evaluations and time.
+"""Sphere decoding's optimality in the bench: the certificate of every decision on the
+recorded states (:func:`optimality`, in each sphere row of the JSON), and the honest table
+(:func:`table`, ``pmsm-fcs bench --sphere-table``): how often the budgeted search is not
+optimal, how far from the optimum it says it may be, and what it costs.
 
 For each horizon N and switching weight of the reproduction's grid (``lambda_sw = c di_1``,
 :data:`pmsm_fcs.experiments.pareto.C_GRID` at ``ts = 30 us``), sphere decoding with the l2
@@ -10,9 +12,10 @@ steady state under the 5 N m load. Each decision is compared with the exact sear
 same measurement and warm start (``node_budget = MAX_NODE_BUDGET``, which must finish:
 ``exact_unfinished`` counts the decisions where it did not). Reported per cell:
 
-- ``evaluations`` and ``time_ns`` (in-core, timed inside Rust by ``_time_decisions`` over
-  ``passes`` passes through the windows, the clock's median overhead subtracted): mean,
-  p99, p99.9, max;
+- ``evaluations`` and ``time_ns`` (in-core, timed inside Rust by the bench's
+  :func:`~pmsm_fcs.bench.timing.time_core` over ``passes`` passes through the windows, the
+  clock's median overhead subtracted): mean, p99, p99.9, max; ``time_state_min_ns`` the same
+  of each state's fastest pass (the machine's interruptions removed, the bench's "st");
 - ``budget_hit``: the share of decisions stopped by the budget;
 - ``suboptimal``: the share whose cost exceeds the exact optimum's, and ``unflagged``, the
   number of those with ``gap == 0`` (must be 0: a gap of 0 is a proof of optimality);
@@ -25,9 +28,11 @@ from typing import Any, Callable, Optional
 
 import numpy as np
 
-from . import _core
+from .. import _core
+from .spec import Spec
+from .states import STATE_FIELDS
+from .timing import time_core
 
-STATE_FIELDS = ("i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref", "applied")
 #: The windows of consecutive recorded periods [s]: start-up at the limit, steady under load.
 WINDOWS = {"start-up": 0.010, "steady": 0.280}
 
@@ -78,6 +83,25 @@ def chain(ctrl: Any, states: dict[str, np.ndarray], sl: slice, exact: Any = None
     return out
 
 
+def optimality(spec: Spec, ctrl: Any, states: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The bench's sphere rows: over every recorded state, warm-started as a drive, the
+    gap of each decision (:func:`gap_stats`), and the share not optimal against the exact
+    search (``MAX_NODE_BUDGET``) on the same measurement and warm start."""
+    if spec.strategy != "sphere":
+        return {}
+    kw = dict(ts=ctrl.ts, horizon=ctrl.horizon, cost=ctrl.cost, lambda_sw=ctrl.lambda_sw)
+    exact = _core.Controller(_core.MotorParams.paper(), strategy="sphere",
+                             node_budget=_core.MAX_NODE_BUDGET, **kw)  # fmt: skip
+    pairs = chain(ctrl, states, slice(0, len(states["i_d"])), exact)
+    gaps = np.array([d.gap for d, _ in pairs])
+    sub = np.array([d.cost > e.cost for d, e in pairs])
+    return {
+        "gap": gap_stats(gaps),
+        "suboptimal": float(sub.mean()),
+        "unflagged": int(np.sum(sub & (gaps == 0.0))),
+    }
+
+
 def cell(motor: Any, horizon: int, lambda_sw: float, budget: int,
          states: dict[str, np.ndarray], wins: dict[str, slice], passes: int = 20,
          timed: bool = True) -> dict[str, Any]:  # fmt: skip
@@ -103,20 +127,19 @@ def cell(motor: Any, horizon: int, lambda_sw: float, budget: int,
         "gap": gap_stats(gaps),
     }
     if timed:
-        per_call = []
-        for sl in wins.values():
-            arrays = [np.ascontiguousarray(states[k][sl]) for k in STATE_FIELDS]
-            n = len(arrays[0])
-            raw = _core._time_decisions(ctrl, *arrays, passes * n, n)
-            clock = float(np.median(np.asarray(raw["clock_ns"], dtype=np.float64)))
-            per_call.append(np.maximum(np.asarray(raw["per_call_ns"], np.float64) - clock, 0))
-        row["time_ns"] = _stats(np.concatenate(per_call))
+        # Both windows back to back (one junction, like the wrap-around of the passes).
+        both = {k: np.concatenate([states[k][sl] for sl in wins.values()]) for k in STATE_FIELDS}
+        t = time_core(ctrl, both, passes * len(both["i_d"]))
+        keys = ("mean_ns", "p99_ns", "p99_9_ns", "max_ns")
+        row["time_ns"] = {k[:-3]: t[k] for k in keys}
+        st = t["state_min"]
+        row["time_state_min_ns"] = {k[:-3]: st[k] for k in keys} if st else None
     return row
 
 
 def lambdas(motor: Any, ts: float = 30e-6) -> list[float]:
     """The reproduction's switching weights at ``ts`` (``c di_1`` for c in C_GRID)."""
-    from .experiments.pareto import C_GRID, lambda_sw
+    from ..experiments.pareto import C_GRID, lambda_sw
 
     return [lambda_sw(motor, ts, c) for c in C_GRID]
 
@@ -155,12 +178,12 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
     """The table as Markdown."""
     head = (
         "| N | lambda_sw | budget | evaluations mean / p99 / p99.9 / max | "
-        "time [us] mean / p99 / p99.9 / max | budget hit | not optimal | gap mean / worst |"
+        "st time [us] mean / p99 / p99.9 / max | budget hit | not optimal | gap mean / worst |"
     )
     lines = [head, "|" + "---|" * 8]
     for r in rows:
         e, g = r["evaluations"], r["gap"]
-        t = r.get("time_ns")
+        t = r.get("time_state_min_ns") or r.get("time_ns")
         tt = " / ".join(f"{t[k] / 1e3:.1f}" for k in ("mean", "p99", "p99_9", "max")) if t else "-"
         lines.append(
             f"| {r['horizon']} | {r['lambda_sw']:.3f} | {r['node_budget']} | "
@@ -169,3 +192,63 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
             f"{100 * g['mean']:.2f} % / {100 * g['worst']:.1f} % |"
         )
     return "\n".join(lines)
+
+
+def run(quick: bool = False, say: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
+    """The document's ``sphere_table``: the table at the default budget for N = 1..10 and
+    the frontier of budgets at N = 10, on the bench's recorded states (``quick``: windows
+    of 60 periods, 3 timed passes; else 200 periods, 20 passes)."""
+    from .states import record_states
+
+    length, passes = (60, 3) if quick else (200, 20)
+    states, about = record_states()
+    return {
+        "windows": {name: [sl.start, sl.stop] for name, sl in windows(states, length).items()},
+        "states": about,
+        "cost": "l2",
+        "passes": passes,
+        "rows": table(states, length=length, passes=passes, say=say),
+        "frontier": frontier(states, length=length, passes=passes, say=say),
+    }
+
+
+def format_section(doc: dict[str, Any]) -> str:
+    """The text of the document's ``sphere_table``."""
+    t = doc["sphere_table"]
+    return (
+        "\n\nsphere decoding, l2, warm-started, default budget "
+        f"({_core.DEFAULT_NODE_BUDGET}), against the exact search:\n"
+        + format_rows(t["rows"])
+        + "\n\nthe budget at N = 10:\n"
+        + format_rows(t["frontier"])
+    )
+
+
+def plot_frontier(doc: dict[str, Any], path: str) -> None:
+    """The figure of the budget against the p99.9 time and the share not optimal at
+    N = 10, one line per lambda_sw (needs matplotlib)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = doc["sphere_table"]["frontier"]
+    fig, (ax_t, ax_s) = plt.subplots(1, 2, figsize=(10, 4))
+    for lam in sorted({r["lambda_sw"] for r in rows}):
+        rr = sorted((r for r in rows if r["lambda_sw"] == lam), key=lambda r: r["node_budget"])
+        b = [r["node_budget"] for r in rr]
+        t = [(r["time_state_min_ns"] or r["time_ns"])["p99_9"] / 1e3 for r in rr]
+        ax_t.plot(b, t, "o-", label=f"{lam:.3f}")
+        ax_s.plot(b, [100 * r["suboptimal"] for r in rr], "o-", label=f"{lam:.3f}")
+    ax_t.axhline(30.0, color="k", lw=0.8, ls="--")
+    ax_s.axhline(1.0, color="k", lw=0.8, ls="--")
+    for ax, label in ((ax_t, "st p99.9 decision time [us]"), (ax_s, "decisions not optimal [%]")):
+        ax.set_xscale("log")
+        ax.set_xlabel("node budget [evaluations]")
+        ax.set_ylabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+    ax_s.legend(title="lambda_sw")
+    fig.suptitle("sphere decoding at N = 10, l2, closed-loop states")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
