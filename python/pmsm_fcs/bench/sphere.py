@@ -63,7 +63,8 @@ def gap_stats(gaps: np.ndarray) -> dict[str, float]:
     g = np.asarray(gaps, dtype=np.float64)
     return {
         "mean": float(g.mean()) if len(g) else 0.0,
-        "p99": float(np.percentile(g, 99.0)) if len(g) else 0.0,
+        # An element, not an interpolation (which an inf gap would turn into NaN).
+        "p99": float(np.percentile(g, 99.0, method="higher")) if len(g) else 0.0,
         "worst": float(g.max()) if len(g) else 0.0,
         "share_positive": float(np.mean(g > 0.0)) if len(g) else 0.0,
     }
