@@ -19,7 +19,8 @@ same measurement and warm start (``node_budget = MAX_NODE_BUDGET``, which must f
 - ``budget_hit``: the share of decisions stopped by the budget;
 - ``suboptimal``: the share whose cost exceeds the exact optimum's, and ``unflagged``, the
   number of those with ``gap == 0`` (must be 0: a gap of 0 is a proof of optimality);
-- ``gap``: the mean, p99 and worst relative gap, and the share with ``gap > 0``.
+- ``gap``: the mean, p99 and worst relative gap, and the share with ``gap > 0``;
+- ``excess``: the mean and worst ``(cost - optimum) / optimum`` of those not optimal.
 """
 
 from __future__ import annotations
@@ -68,6 +69,13 @@ def gap_stats(gaps: np.ndarray) -> dict[str, float]:
         "worst": float(g.max()) if len(g) else 0.0,
         "share_positive": float(np.mean(g > 0.0)) if len(g) else 0.0,
     }
+
+
+def excess(costs: list[tuple[float, float]]) -> dict[str, float]:
+    """The relative excess ``(cost - optimum) / optimum`` of the decisions that are not
+    optimal: mean and worst (0 when there are none)."""
+    x = [(c - o) / o for c, o in costs if c > o and o > 0.0]
+    return {"mean": float(np.mean(x)) if x else 0.0, "worst": float(max(x)) if x else 0.0}
 
 
 def chain(ctrl: Any, states: dict[str, np.ndarray], sl: slice, exact: Any = None):
@@ -126,6 +134,7 @@ def cell(motor: Any, horizon: int, lambda_sw: float, budget: int,
         "unflagged": int(np.sum(sub & (gaps == 0.0))),
         "exact_unfinished": int(sum(e.budget_hit for _, e in pairs)),
         "gap": gap_stats(gaps),
+        "excess": excess([(d.cost, e.cost) for d, e in pairs]),
     }
     if timed:
         # Both windows back to back (one junction, like the wrap-around of the passes).
