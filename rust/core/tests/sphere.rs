@@ -21,15 +21,7 @@ fn sample(rng: &mut Rng, strategy: Strategy, horizon: usize) -> Case {
     let motor = if rng.uniform() < 0.5 {
         MotorParams::paper()
     } else {
-        MotorParams {
-            rs: rng.range(0.05, 5.0),
-            ld: rng.range(1e-3, 30e-3),
-            lq: rng.range(1e-3, 30e-3),
-            psi_f: rng.range(0.02, 0.5),
-            vdc: rng.range(24.0, 700.0),
-            i_max: rng.range(1.0, 20.0),
-            ..MotorParams::paper()
-        }
+        rng.motor()
     };
     let config = ControllerConfig {
         strategy,

@@ -56,15 +56,7 @@ fn check<const H: usize>(rng: &mut Rng, cases: usize) -> u64 {
         let motor = if case % 2 == 0 {
             MotorParams::paper()
         } else {
-            MotorParams {
-                rs: rng.range(0.05, 5.0),
-                ld: rng.range(1e-3, 30e-3),
-                lq: rng.range(1e-3, 30e-3),
-                psi_f: rng.range(0.02, 0.5),
-                vdc: rng.range(24.0, 700.0),
-                i_max: rng.range(1.0, 20.0),
-                ..MotorParams::paper()
-            }
+            rng.motor()
         };
         let config = ControllerConfig {
             strategy: Strategy::Sphere,

@@ -20,6 +20,19 @@ impl Rng {
     pub fn state(&mut self) -> u8 {
         (self.uniform() * 8.0) as u8
     }
+
+    /// A random motor (salient or not) around the paper's ranges.
+    pub fn motor(&mut self) -> MotorParams {
+        MotorParams {
+            rs: self.range(0.05, 5.0),
+            ld: self.range(1e-3, 30e-3),
+            lq: self.range(1e-3, 30e-3),
+            psi_f: self.range(0.02, 0.5),
+            vdc: self.range(24.0, 700.0),
+            i_max: self.range(1.0, 20.0),
+            ..MotorParams::paper()
+        }
+    }
 }
 
 use nalgebra::Vector2;
@@ -28,7 +41,7 @@ use pmsm_fcs_core::math::sin_cos;
 use pmsm_fcs_core::model::{PredictionModel, SpeedTerms, StepInputs};
 use pmsm_fcs_core::search::Tree;
 use pmsm_fcs_core::switching::{N_STATES, TRANSITIONS};
-use pmsm_fcs_core::{Controller, Measurement};
+use pmsm_fcs_core::{Controller, Measurement, MotorParams};
 
 /// What a decision's prediction tree borrows, built as the controller builds it (the sphere
 /// tests search it with decoders of their own).
