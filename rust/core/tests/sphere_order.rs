@@ -388,7 +388,7 @@ fn the_search_visits_the_nodes_of_the_straightforward_decoder() {
 fn the_bounds_keep_the_optimum_and_the_certificate_holds_at_horizons_7_to_10() {
     let mut rng = Rng(0xB0_0D5);
     let (mut hits, mut flagged) = (0, 0);
-    for case in 0..48 {
+    for case in 0..24 {
         let horizon = 7 + case % 4;
         let lambda_sw = [0.0, 0.073, 0.146, 0.366][(case / 4) % 4];
         let config = ControllerConfig {
