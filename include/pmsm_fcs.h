@@ -81,6 +81,15 @@
 // declared object of the type has it; raw byte buffers must be aligned by hand).
 #define PMSM_FCS_ALIGN 8
 
+// Major version of this header's library (`pmsm_fcs_version()`: the linked one's string).
+#define PMSM_FCS_VERSION_MAJOR 0
+
+// Minor version of this header's library.
+#define PMSM_FCS_VERSION_MINOR 2
+
+// Patch version of this header's library.
+#define PMSM_FCS_VERSION_PATCH 0
+
 // What every fallible function returns: `PMSM_FCS_OK` or one of `PMSM_FCS_ERR_*`.
 typedef int32_t PmsmFcsStatus;
 
@@ -341,7 +350,7 @@ size_t pmsm_fcs_align(void);
 // `PMSM_FCS_ABI_VERSION` of the library actually linked (compare with the header's).
 uint32_t pmsm_fcs_abi_version(void);
 
-// A NUL-terminated version string of the library ("0.1.0").
+// A NUL-terminated version string of the library ("0.2.0").
 const char *pmsm_fcs_version(void);
 
 // A PI with gains `kp` [A s/rad] and `ki` [A/rad], speed-loop period `ts` [s] and output

@@ -19,8 +19,10 @@
 
 mod message;
 mod speed;
+mod version;
 
 pub use speed::*;
+pub use version::*;
 
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
@@ -743,7 +745,7 @@ pub extern "C" fn pmsm_fcs_abi_version() -> u32 {
     PMSM_FCS_ABI_VERSION
 }
 
-/// A NUL-terminated version string of the library ("0.1.0").
+/// A NUL-terminated version string of the library ("0.2.0").
 #[no_mangle]
 pub extern "C" fn pmsm_fcs_version() -> *const c_char {
     const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), "\0");
