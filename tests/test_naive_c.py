@@ -216,8 +216,17 @@ def test_bench_capi_reports_the_naive_c_beside_the_core(tmp_path, capsys):
             # The counts per level, as the in-core column counted them.
             assert b["evaluations_per_level_mean"] == core["core"]["evaluations"]["per_level_mean"]
         assert r["agreement"] == r["builds"]["native"]["agreement"]
+        # Like for like: the in-core batch timed as often as each build, interleaved.
+        ci = r["core_interleaved"]
+        assert len(ci["batch_means_ns"]) == bench_capi.NAIVE_REPEATS
+        assert ci["batch_mean_ns"] == min(ci["batch_means_ns"]) > 0
+        for build, b in r["builds"].items():
+            assert r["core_min_over_naive"][build] == ci["batch_mean_ns"] / b["batch_mean_ns"]
     table = capsys.readouterr().out
-    section = table.split("naive C baseline")[1].split("\nwrote ")[0].splitlines()
+    section, like = table.split("naive C baseline")[1].split("\nwrote ")[0].split("like for like")
+    like_rows = [line.split()[0] for line in like.splitlines()[2:] if line.strip()]
+    assert like_rows == names[:3]  # the implemented ones
+    section = section.splitlines()
     body = {line.split()[0]: line.split() for line in section[2:] if line.strip()}
     assert list(body) == names
     assert body["bnb-2"][1:] == ["-"] * 6 and body["single-l2"][1:] == ["-"] * 6

@@ -74,12 +74,14 @@ def main(args: Any) -> int:
         try:
             doc = run_bench(specs, args.budget_us, args.decisions, args.quick, say,
                             simd_compare=getattr(args, "simd_compare", False))  # fmt: skip
+            if getattr(args, "capi", False):
+                from . import capi
+
+                # At the same vector level: the naive section times the core beside the C.
+                doc["capi"] = capi.run(specs, doc["settings"]["decisions"], say,
+                                       doc["strategies"])  # fmt: skip
         finally:
             _core.set_simd_level(previous)
-        if getattr(args, "capi", False):
-            from . import capi
-
-            doc["capi"] = capi.run(specs, doc["settings"]["decisions"], say, doc["strategies"])
     except ParameterError as exc:
         print(f"pmsm-fcs bench: error: {exc}", file=sys.stderr)
         return 2

@@ -16,6 +16,8 @@ import numpy as np
 
 from .. import _core
 from .cbuild import STRATEGY_CODES, _tool, source_root
+from .families import TS, family
+from .simd import batch_mean_ns
 from .states import STATE_FIELDS
 
 #: What the naive C baseline (``benches/c/naive_decide.c``) implements: strategy -> lowest
@@ -108,8 +110,16 @@ def time_naive(exe: Path, states_file: Path, work: Path, strategy: str, horizon:
                decisions: int, core: dict[str, np.ndarray]) -> dict[str, Any]:  # fmt: skip
     """One naive build on one strategy: batch means and the agreement with ``core``."""
     raw = run_naive_exe(exe, states_file, work, strategy, horizon, decisions)
+    return naive_summary([raw], core)
+
+
+def naive_summary(raws: Sequence[dict[str, Any]], core: dict[str, np.ndarray]) -> dict[str, Any]:
+    """What :func:`time_naive` reports, from one or more runs of one build on one strategy
+    (:func:`run_naive_exe`): every run's batches, their minimum and median, and the counts
+    and the agreement of the first run (every run decides the same)."""
+    raw = raws[0]
     n = int(raw["decisions"])
-    means = [b / n for b in raw["batch_ns"]]
+    means = [b / n for r in raws for b in r["batch_ns"]]
     valid = int(raw["rows"]) - int(raw["fault"])
     return {
         "decisions": n,
@@ -125,6 +135,24 @@ def time_naive(exe: Path, states_file: Path, work: Path, strategy: str, horizon:
         "fault": int(raw["fault"]),
         "agreement": agreement(raw, core),
     }
+
+
+def interleaved(spec: Any, exes: dict[str, Path], states: dict[str, np.ndarray],
+                states_file: Path, work: Path,
+                decisions: int) -> tuple[list[float], dict[str, list[dict[str, Any]]]]:  # fmt: skip
+    """:data:`NAIVE_REPEATS` rounds of one in-core batch (the bench's compiled controller,
+    at the run's vector level) and one batch of each naive build, the same decisions over
+    the same states: a change of the machine's load falls on all of them alike. Returns the
+    in-core batch means [ns] and each build's runs."""
+    ctrl = family(spec).controller(spec, TS)
+    core_means: list[float] = []
+    raws: dict[str, list[dict[str, Any]]] = {b: [] for b in exes}
+    for _ in range(NAIVE_REPEATS):
+        core_means.append(batch_mean_ns(ctrl, states, decisions))
+        for build, exe in exes.items():
+            raws[build].append(run_naive_exe(exe, states_file, work, spec.strategy,
+                                             spec.horizon, decisions, repeats=1))  # fmt: skip
+    return core_means, raws
 
 
 def run_naive(specs: Sequence[Any], decisions: int, states: dict[str, np.ndarray],
@@ -147,12 +175,12 @@ def run_naive(specs: Sequence[Any], decisions: int, states: dict[str, np.ndarray
             results.append({"name": spec.name, "implemented": False})
             continue
         core = core_decisions(spec.strategy, spec.horizon, spec.cost, states)
-        builds = {}
-        for build, exe in exes.items():
-            say(f"timing {spec.name} in the naive C baseline ({build})")
-            builds[build] = time_naive(exe, states_file, work, spec.strategy, spec.horizon,
-                                       decisions, core)  # fmt: skip
+        say(f"timing {spec.name} in the naive C baseline ({', '.join(exes)}) and in-core, "
+            "interleaved")  # fmt: skip
+        core_means, raws = interleaved(spec, exes, states, states_file, work, decisions)
+        builds = {b: naive_summary(raws[b], core) for b in exes}
         in_core = by_name.get(spec.name, {}).get("core", {}).get("batch_mean_ns")
+        core_min = min(core_means)
         results.append({
             "name": spec.name,
             "implemented": True,
@@ -163,6 +191,13 @@ def run_naive(specs: Sequence[Any], decisions: int, states: dict[str, np.ndarray
                 b: (in_core / r["batch_mean_ns"] if in_core is not None else None)
                 for b, r in builds.items()
             },
+            # Like for like: the in-core batch timed as the naive one, interleaved with it.
+            "core_interleaved": {
+                "batch_means_ns": core_means,
+                "batch_mean_ns": core_min,
+                "batch_mean_median_ns": float(np.median(core_means)),
+            },
+            "core_min_over_naive": {b: core_min / r["batch_mean_ns"] for b, r in builds.items()},
         })  # fmt: skip
     return {
         "source": "benches/c/naive_decide.c",
@@ -171,8 +206,10 @@ def run_naive(specs: Sequence[Any], decisions: int, states: dict[str, np.ndarray
         "batch": f"batch_mean_ns: the minimum of {NAIVE_REPEATS} batches of `decisions` "
         "decisions back to back, each over the in-core batch's states in its order; "
         "core_over_naive: the in-core batch mean of this run over it (< 1: the core is "
-        "faster); agreement: the naive state against Controller.decide_batch on every "
-        "recorded state",
+        "faster); core_interleaved: the in-core batch timed as the naive one, "
+        f"{NAIVE_REPEATS} rounds of one in-core and one naive batch of each build in turn; "
+        "core_min_over_naive: its minimum over the naive minimum (like for like); "
+        "agreement: the naive state against Controller.decide_batch on every recorded state",
         "strategies": results,
     }
 
@@ -210,4 +247,30 @@ def format_naive(naive: dict[str, Any]) -> list[str]:
                if core is not None else f"{'-':>9}{'-':>12}{'-':>11}")
             + f"{agree:>17}"
         )  # fmt: skip
+    return lines + format_like_for_like(naive)
+
+
+def format_like_for_like(naive: dict[str, Any]) -> list[str]:
+    """The in-core and the naive batch means timed alike (``core_interleaved``: the minimum
+    of the same number of batches, interleaved) and their ratios; nothing for a document
+    without them."""
+    rows = [r for r in naive["strategies"] if r["implemented"] and "core_interleaved" in r]
+    if not rows:
+        return []
+    lines = [
+        "",
+        f"like for like [ns]: in-core and naive, each the minimum of {naive['repeats']} "
+        "batches, one of each in turn (a change of load falls on both); core/naive below 1: "
+        "the core is faster",
+        f"{'strategy':<13}{'in-core':>9}{'native':>9}{'portable':>9}{'core/naive':>12}"
+        f"{'core/port':>11}",
+    ]
+    for r in rows:
+        nat, port = r["builds"]["native"], r["builds"]["portable"]
+        ratio = r["core_min_over_naive"]
+        lines.append(
+            f"{r['name']:<13}{r['core_interleaved']['batch_mean_ns']:>9,.0f}"
+            f"{nat['batch_mean_ns']:>9,.0f}{port['batch_mean_ns']:>9,.0f}"
+            f"{ratio['native']:>12.2f}{ratio['portable']:>11.2f}"
+        )
     return lines

@@ -167,10 +167,16 @@ impl<const H: usize> Tree<'_, H> {
         let (free_d, free_q) = self.free_lanes(i_d, i_q);
         let inside = self.cost.all_inside(&free_d, &free_q);
         counts.0[level - 1] += (N * N_STATES) as u32;
+        let step = &self.inputs[level - 1];
+        if self.switching.is_none() && !self.cost.saturate && CostTerms::zero_vectors_vanish(step) {
+            // The common case: six distinct children per node, the same minima
+            // (CostTerms::min_leaves); IM-2 and IM-3's last level, 2 and 4 nodes.
+            return self.cost.min_leaves::<N>(&free_d, &free_q, step, inside);
+        }
         self.cost.min_child_costs::<N, false>(
             &free_d,
             &free_q,
-            &self.inputs[level - 1],
+            step,
             self.switching_lanes(parents).as_ref(),
             inside,
         )
