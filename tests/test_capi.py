@@ -474,6 +474,7 @@ def test_bench_reports_the_c_call_beside_the_python_call(tmp_path, capsys):
     assert "one call from C through the C API" in table
     # The C API's rows, up to the naive C baseline's section (tests/test_naive_c.py).
     section, naive = table.split("through the C API")[1].split("naive C baseline")
+    naive = naive.split("like for like")[0]  # the rows timed alike follow (test_naive_c)
     assert [line.split()[0] for line in section.splitlines()
             if line.startswith(("single", "im-", "bnb-", "sphere-"))] == names  # fmt: skip
     assert [line.split()[0] for line in naive.splitlines()
