@@ -73,7 +73,7 @@ pub extern "C" fn pmsm_fcs_abi_version() -> u32 {
     PMSM_FCS_ABI_VERSION
 }
 
-/// A NUL-terminated version string of the library ("0.1.0").
+/// A NUL-terminated version string of the library ("0.2.0").
 #[no_mangle]
 pub extern "C" fn pmsm_fcs_version() -> *const c_char {
     const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), "\0");

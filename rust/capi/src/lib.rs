@@ -30,6 +30,7 @@ mod info;
 mod message;
 mod speed;
 mod types;
+mod version;
 
 pub use abi::*;
 pub use config::*;
@@ -39,6 +40,7 @@ pub(crate) use guards::*;
 pub use info::*;
 pub use speed::*;
 pub use types::*;
+pub use version::*;
 
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
