@@ -18,6 +18,8 @@ pub mod cost;
 mod lanes;
 pub mod math;
 pub mod model;
+pub mod modulated;
+pub mod modulator;
 pub mod params;
 pub mod search;
 #[allow(unsafe_code)]
@@ -26,6 +28,10 @@ pub mod speed;
 pub mod switching;
 
 pub use controller::{Controller, Measurement};
+pub use modulated::{
+    ModulatedConfig, ModulatedController, ModulatedStep, ModulatedStrategy, VoltageLimit,
+};
+pub use modulator::Modulator;
 pub use params::{
     ControllerConfig, Cost, Error, ImCost, MotorParams, Strategy, DEFAULT_NODE_BUDGET, MAX_HORIZON,
 };
