@@ -19,6 +19,12 @@ DEFAULT_COST: str
 DEFAULT_IM_COST: str
 DEFAULT_NODE_BUDGET: int
 __all__ = [
+    "MODULATED_STRATEGIES",
+    "MODULATORS",
+    "VOLTAGE_LIMITS",
+    "ModulatedController",
+    "ModulatedStep",
+    "modulate",
     "COSTS",
     "DEFAULT_COST",
     "DEFAULT_IM_COST",
@@ -335,3 +341,63 @@ def _build_info() -> dict[str, Any]: ...
 def simd_levels() -> list[str]: ...
 def simd_level() -> str: ...
 def set_simd_level(level: str) -> str: ...
+
+# Modulated current control (spec "Modulated current controllers", "Modulators").
+MODULATED_STRATEGIES: tuple[str, ...]
+MODULATORS: tuple[str, ...]
+VOLTAGE_LIMITS: tuple[str, ...]
+
+@final
+class ModulatedStep:
+    @property
+    def duty(self) -> tuple[float, float, float]: ...
+    @property
+    def u_dq(self) -> tuple[float, float]: ...
+    @property
+    def u_ab(self) -> tuple[float, float]: ...
+    @property
+    def limited(self) -> bool: ...
+
+@final
+class ModulatedController:
+    def __new__(
+        cls,
+        motor: Any,
+        ts: float = 30e-6,
+        strategy: str = "foc",
+        modulator: str = "svpwm",
+        current_bandwidth: Optional[float] = None,
+        kp: Optional[float] = None,
+        ki: Optional[float] = None,
+        voltage_limit: str = "hexagon",
+    ) -> ModulatedController: ...
+    def step(
+        self,
+        i_d: float,
+        i_q: float,
+        theta_e: float,
+        w_e: float,
+        i_d_ref: float,
+        i_q_ref: float,
+    ) -> ModulatedStep: ...
+    def reset(self) -> None: ...
+    @property
+    def motor(self) -> MotorParams: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def strategy(self) -> str: ...
+    @property
+    def modulator(self) -> str: ...
+    @property
+    def voltage_limit(self) -> str: ...
+    @property
+    def current_bandwidth(self) -> float: ...
+    @property
+    def gains(self) -> tuple[float, float]: ...
+    @property
+    def integral(self) -> tuple[float, float]: ...
+
+def modulate(
+    u_alpha: float, u_beta: float, vdc: float, modulator: str = "svpwm"
+) -> tuple[float, float, float]: ...

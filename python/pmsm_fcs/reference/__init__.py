@@ -17,6 +17,7 @@ search), 22-24 (ESO and disturbance compensation); spec §2-6.
 from __future__ import annotations
 
 from .controller import Controller
+from .modulated import ModulatedController, ModulatedStep, modulate
 from .params import COSTS, DEFAULT_HORIZON, HORIZONS, IM_COSTS, Decision, MotorParams
 from .search import _precedes
 from .sincos import sin_cos
@@ -25,4 +26,13 @@ from .speed import Eso, SpeedPi
 #: Kept importable from here (the tests read the table and the tie rule; the sine and cosine).
 _EXTRAS = (COSTS, DEFAULT_HORIZON, HORIZONS, IM_COSTS, _precedes, sin_cos)
 
-__all__ = ["Controller", "Decision", "Eso", "MotorParams", "SpeedPi"]
+__all__ = [
+    "Controller",
+    "Decision",
+    "Eso",
+    "ModulatedController",
+    "ModulatedStep",
+    "MotorParams",
+    "SpeedPi",
+    "modulate",
+]

@@ -189,7 +189,7 @@ fn im_cost_names() -> Vec<&'static str> {
 }
 
 /// An option given by name: a `str` among `names`, or an error naming `name`.
-fn option<T>(
+pub fn option<T>(
     obj: &Bound<'_, PyAny>,
     name: &str,
     names: &[&str],

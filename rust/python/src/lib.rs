@@ -5,6 +5,7 @@ mod args;
 mod batch;
 mod controller;
 mod errors;
+mod modulated;
 mod params;
 mod plant;
 mod signals;
@@ -28,5 +29,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     timing::register(m)?;
     simd::register(m)?;
+    modulated::register(m)?;
     Ok(())
 }
