@@ -32,7 +32,9 @@ def bits(x):
 
 @settings(max_examples=300, deadline=None)
 @given(motors(), sample_times, strategies_, modulators, limits, bandwidths, gains, steps)
-def test_rust_equals_the_reference_bit_for_bit(motor, ts, strategy, modulator, limit, f_c, kpki, seq):
+def test_rust_equals_the_reference_bit_for_bit(
+    motor, ts, strategy, modulator, limit, f_c, kpki, seq
+):
     kw = dict(
         ts=ts, strategy=strategy, modulator=modulator, current_bandwidth=f_c, voltage_limit=limit
     )
