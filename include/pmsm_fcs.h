@@ -81,6 +81,33 @@
 // declared object of the type has it; raw byte buffers must be aligned by hand).
 #define PMSM_FCS_ALIGN 8
 
+// `PmsmFcsModulatedConfig.strategy`: synchronous-frame PI (the default).
+#define PMSM_FCS_MODULATED_FOC 0
+
+// Deadbeat: the predicted current on the reference one period after the delay.
+#define PMSM_FCS_MODULATED_DEADBEAT 1
+
+// The steady-state voltage of the references, no feedback (a reference bound).
+#define PMSM_FCS_MODULATED_MODULATION_LIMIT 2
+
+// `PmsmFcsModulatedConfig.modulator`: SVPWM (min-max injection, the default).
+#define PMSM_FCS_MODULATOR_SVPWM 0
+
+// Sine-triangle PWM.
+#define PMSM_FCS_MODULATOR_SPWM 1
+
+// Discontinuous PWM (DPWM1).
+#define PMSM_FCS_MODULATOR_DPWM1 2
+
+// `PmsmFcsModulatedConfig.voltage_limit`: the modulator's linear range (the default).
+#define PMSM_FCS_VOLTAGE_LIMIT_HEXAGON 0
+
+// The circle inscribed in it.
+#define PMSM_FCS_VOLTAGE_LIMIT_CIRCLE 1
+
+// Bytes of a `PmsmFcsModulatedController`.
+#define PMSM_FCS_MODULATED_SIZE 384
+
 // What every fallible function returns: `PMSM_FCS_OK` or one of `PMSM_FCS_ERR_*`.
 typedef int32_t PmsmFcsStatus;
 
@@ -195,6 +222,45 @@ typedef struct PmsmFcsDecision {
   // which may not be the optimum. Always false for the other strategies.
   bool budget_hit;
 } PmsmFcsDecision;
+
+// How a modulated controller runs. Start from `pmsm_fcs_modulated_config_default`.
+typedef struct PmsmFcsModulatedConfig {
+  // `sizeof(PmsmFcsModulatedConfig)`, set by `pmsm_fcs_modulated_config_default`.
+  uint32_t size;
+  // One of `PMSM_FCS_MODULATED_*` (default FOC).
+  uint32_t strategy;
+  // One of `PMSM_FCS_MODULATOR_*` (default SVPWM).
+  uint32_t modulator;
+  // One of `PMSM_FCS_VOLTAGE_LIMIT_*` (default HEXAGON).
+  uint32_t voltage_limit;
+  // Control and carrier period [s] (default 30e-6).
+  double ts;
+  // Closed-loop current bandwidth of FOC [Hz]; 0 (the default) takes `0.05 / ts`.
+  double current_bandwidth;
+  // 0 (the default): the PI gains from the bandwidth; 1: `kp` and `ki` below.
+  uint32_t gains_given;
+  // PI gains [V/A] and [V/(A s)], >= 0, read when `gains_given` is 1.
+  double kp;
+  double ki;
+} PmsmFcsModulatedConfig;
+
+// Storage for one modulated controller (private contents). It carries state: one per
+// drive, used from one thread at a time.
+typedef struct PmsmFcsModulatedController {
+  uint64_t opaque[48];
+} PmsmFcsModulatedController;
+
+// The duty cycles of one step, for the period after the next sample.
+typedef struct PmsmFcsModulatedStep {
+  // `d_a, d_b, d_c` in [0, 1], centre-aligned (docs/conventions.md).
+  double duty[3];
+  // The dq voltage applied after limiting, at the middle of its period [V].
+  double u_dq[2];
+  // The same voltage in alpha-beta [V].
+  double u_ab[2];
+  // 1 when the reference voltage was scaled onto the limit.
+  uint32_t limited;
+} PmsmFcsModulatedStep;
 
 // Storage for one speed PI (private contents). It carries state: one per drive, used
 // from one thread at a time.
@@ -343,6 +409,41 @@ uint32_t pmsm_fcs_abi_version(void);
 
 // A NUL-terminated version string of the library ("0.1.0").
 const char *pmsm_fcs_version(void);
+
+// Fills `config` with the defaults (FOC, SVPWM, hexagon, 30 us, bandwidth `0.05 / ts`).
+//
+// # Safety
+// `config` is NULL or writable.
+PmsmFcsStatus pmsm_fcs_modulated_config_default(struct PmsmFcsModulatedConfig *config);
+
+// Validates `motor` and `config` and builds the controller in `ctrl` (no allocation),
+// integrators at 0. On failure `ctrl` is marked uninitialised and `err` names the cause.
+//
+// # Safety
+// `ctrl` points to writable storage (or is NULL); `motor`, `config` are readable (or
+// NULL); `err` is NULL or writable.
+PmsmFcsStatus pmsm_fcs_modulated_init(struct PmsmFcsModulatedController *ctrl,
+                                      const struct PmsmFcsMotorParams *motor,
+                                      const struct PmsmFcsModulatedConfig *config,
+                                      struct PmsmFcsError *err);
+
+// One period: the duty cycles for `[k+1, k+2)` from the measurement at `k`
+// (`m->applied` is not read). A non-finite measurement is `PMSM_FCS_ERR_PARAMETER`
+// naming the field, the state unchanged.
+//
+// # Safety
+// `ctrl` points to an initialised controller (or is NULL); `m` is readable and `out`
+// writable (or NULL); `err` is NULL or writable.
+PmsmFcsStatus pmsm_fcs_modulated_step(struct PmsmFcsModulatedController *ctrl,
+                                      const struct PmsmFcsMeasurement *m,
+                                      struct PmsmFcsModulatedStep *out,
+                                      struct PmsmFcsError *err);
+
+// Zero integrators and a zero voltage for the coming period.
+//
+// # Safety
+// `ctrl` points to an initialised controller (or is NULL).
+PmsmFcsStatus pmsm_fcs_modulated_reset(struct PmsmFcsModulatedController *ctrl);
 
 // A PI with gains `kp` [A s/rad] and `ki` [A/rad], speed-loop period `ts` [s] and output
 // limit `i_max` [A], integrator at 0.

@@ -28,6 +28,7 @@ mod decision;
 mod guards;
 mod info;
 mod message;
+mod modulated;
 mod speed;
 mod types;
 
@@ -37,6 +38,7 @@ pub use controller::*;
 pub use decision::*;
 pub(crate) use guards::*;
 pub use info::*;
+pub use modulated::*;
 pub use speed::*;
 pub use types::*;
 

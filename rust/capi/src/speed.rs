@@ -31,7 +31,7 @@ const _: () = assert!(align_of::<Slot<SpeedPi>>() <= PMSM_FCS_ALIGN);
 const _: () = assert!(align_of::<Slot<Eso>>() <= PMSM_FCS_ALIGN);
 
 /// Marks `storage` uninitialised, builds with `build`, and stores the result with `magic`.
-unsafe fn init<S, T>(
+pub(crate) unsafe fn init<S, T>(
     storage: *mut S,
     name: &'static str,
     err: *mut PmsmFcsError,
@@ -54,13 +54,13 @@ unsafe fn init<S, T>(
 
 /// What the opaque storage holds: a marker that an init succeeded, then the core's block.
 #[repr(C)]
-struct Slot<T> {
+pub(crate) struct Slot<T> {
     magic: u64,
     inner: T,
 }
 
 /// The initialised block in `storage`, for reading.
-unsafe fn slot_ref<'a, S, T>(
+pub(crate) unsafe fn slot_ref<'a, S, T>(
     storage: *const S,
     name: &'static str,
     magic: u64,
@@ -74,7 +74,7 @@ unsafe fn slot_ref<'a, S, T>(
 }
 
 /// The initialised block in `storage`, for updating.
-unsafe fn slot_mut<'a, S, T>(
+pub(crate) unsafe fn slot_mut<'a, S, T>(
     storage: *mut S,
     name: &'static str,
     magic: u64,
