@@ -16,7 +16,7 @@ Examples
 
 from __future__ import annotations
 
-from . import engine, errors, motors, plant, reference, simulation, switching, transforms
+from . import engine, errors, modulated, motors, plant, reference, simulation, switching, transforms
 from ._core import (
     MAX_HORIZON,
     Controller,
@@ -77,6 +77,7 @@ __all__ = [
     "errors",
     "metrics",
     "modulate",
+    "modulated",
     "motors",
     "plant",
     "reference",

@@ -315,7 +315,7 @@ def mtpa_i_d(motor: MotorParams, i_q: float) -> float: ...
 
 # Benchmark helpers (pmsm_fcs.bench): private, but exported by the module.
 def _time_decisions(
-    ctrl: Controller,
+    ctrl: Union[Controller, ModulatedController],
     i_d: npt.NDArray[np.float64],
     i_q: npt.NDArray[np.float64],
     theta_e: npt.NDArray[np.float64],

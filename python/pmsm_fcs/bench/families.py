@@ -34,12 +34,14 @@ class Family:
     ``controller(spec, ts)``: the compiled controller (what ``_core._time_decisions`` and
     ``decide`` take); ``reference(spec, ts)``: the pure-Python one timed beside it, or
     ``None`` when the family has none (its rows then say ``"reference": null``);
-    ``extras``: the family's own measurements (:data:`Extra`), in order.
+    ``extras``: the family's own measurements (:data:`Extra`), in order; ``call(ctrl)``:
+    the callable timed from Python with ``decide``'s seven arguments (default ``decide``).
     """
 
     controller: Callable[[Spec, float], Any]
     reference: Optional[Callable[[Spec, float], Any]] = None
     extras: tuple[Extra, ...] = ()
+    call: Callable[[Any], Callable[..., Any]] = lambda ctrl: ctrl.decide
 
 
 def fcs_controller(spec: Spec, ts: float) -> Any:
@@ -61,6 +63,15 @@ FCS = Family(controller=fcs_controller, reference=fcs_reference)
 FAMILIES: dict[str, Family] = {}
 
 
+def _modulated_families() -> None:
+    from .modulated import MODULATED
+
+    FAMILIES.update(dict.fromkeys(_core.MODULATED_STRATEGIES, MODULATED))
+
+
 def family(spec: Spec) -> Family:
     """The family that measures ``spec``."""
     return FAMILIES.get(spec.strategy, FCS)
+
+
+_modulated_families()

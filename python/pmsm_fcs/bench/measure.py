@@ -32,11 +32,11 @@ def measure(spec: Spec, states: dict[str, np.ndarray], args: list[tuple], budget
     fam = family(spec)
     ctrl = fam.controller(spec, TS)
     core = time_core(ctrl, states, decisions)
-    py = time_calls(ctrl.decide, args, python_calls, py_overhead)
+    py = time_calls(fam.call(ctrl), args, python_calls, py_overhead)
     py["added_ns"] = py["batch_mean_ns"] - core["batch_mean_ns"]
     ref = None
     if fam.reference is not None:
-        ref = time_calls(fam.reference(spec, TS).decide, args, reference_calls, py_overhead,
+        ref = time_calls(fam.call(fam.reference(spec, TS)), args, reference_calls, py_overhead,
                          reference_seconds, batch=False)  # fmt: skip
     margin = _margin(budget_ns, core["p99_9_ns"])
     st = core["state_min"]

@@ -16,6 +16,7 @@ DEFAULT_STRATEGIES = (
     "single-l2", "bnb-2-l2", "bnb-3-l2", "bnb-4-l2", "bnb-5-l2", "bnb-6-l2",
     "sphere-2-l2", "sphere-3-l2", "sphere-4-l2", "sphere-5-l2", "sphere-6-l2",
     "sphere-7-l2", "sphere-8-l2", "sphere-9-l2", "sphere-10-l2",
+    "foc", "deadbeat",
 )  # fmt: skip
 
 
@@ -30,7 +31,8 @@ class Spec:
 
     @property
     def name(self) -> str:
-        base = "single" if self.strategy == "single" else f"{self.strategy}-{self.horizon}"
+        one = self.strategy == "single" or self.strategy in _core.MODULATED_STRATEGIES
+        base = self.strategy if one else f"{self.strategy}-{self.horizon}"
         return base if self.cost == _core.DEFAULT_COST else f"{base}-{self.cost}"
 
 
@@ -53,6 +55,9 @@ def parse_spec(text: str, cost: Optional[str] = None) -> Spec:
 
 
 def _parse_strategy(text: str) -> Spec:
+    if text in _core.MODULATED_STRATEGIES:
+        # A modulated controller (spec "Modulated current controllers"): no horizon.
+        return Spec(text, 1)
     name, _, horizon = text.partition("-")
     table = _core.STRATEGIES  # the core's strategy table: name -> (min, max, default)
     if name not in table:

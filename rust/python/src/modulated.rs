@@ -118,6 +118,13 @@ pub struct ModulatedController {
     inner: core_::ModulatedController,
 }
 
+impl ModulatedController {
+    /// A copy of the core's controller (its state included).
+    pub fn core(&self) -> core_::ModulatedController {
+        self.inner
+    }
+}
+
 #[pymethods]
 impl ModulatedController {
     #[new]

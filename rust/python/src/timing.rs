@@ -11,6 +11,7 @@ use crate::args::int_in;
 use crate::batch::measurements;
 use crate::controller::{measurement, Controller};
 use crate::errors::try_vec;
+use crate::modulated::ModulatedController;
 use crate::signals::{Ticker, SLICE};
 use numpy::PyArray1;
 use pmsm_fcs_core::{Decision, Measurement, Strategy, MAX_HORIZON};
@@ -81,6 +82,26 @@ impl Step for Warm<'_> {
         self.len = o.sequence_len as usize;
         self.previous = o.sequence;
         Some((o.decision, o.budget_hit))
+    }
+}
+
+/// A modulated controller's step as a timed decision: no candidates, so no evaluations
+/// (horizon 0); `cost` carries `d_a` so that the result is used.
+struct Modulated(pmsm_fcs_core::ModulatedController);
+
+impl Step for Modulated {
+    #[inline(always)]
+    fn step(&mut self, m: &Measurement) -> Option<(Decision, bool)> {
+        let s = self.0.step(m).ok()?;
+        let d = Decision {
+            state: 0,
+            cost: s.duty[0],
+            evaluations: [0; MAX_HORIZON],
+            horizon: 0,
+            limited: s.limited,
+            fault: false,
+        };
+        Some((d, false))
     }
 }
 
@@ -215,7 +236,8 @@ fn run(
     })
 }
 
-/// Times `ctrl.decide` on the recorded measurements (cycled), inside Rust.
+/// Times `ctrl.decide` on the recorded measurements (cycled), inside Rust; `ctrl` may also
+/// be a `ModulatedController` (a copy of it steps, ``applied`` unread; no evaluations).
 ///
 /// Returns a dict: ``per_call_ns`` (uint64 array of ``decisions`` latencies, clock
 /// overhead included), ``clock_ns`` (back-to-back clock reads), ``batch_ns`` and
@@ -228,7 +250,7 @@ fn run(
 #[allow(clippy::too_many_arguments)]
 pub fn time_decisions<'py>(
     py: Python<'py>,
-    ctrl: &Controller,
+    ctrl: &Bound<'py, PyAny>,
     i_d: &Bound<'py, PyAny>,
     i_q: &Bound<'py, PyAny>,
     theta_e: &Bound<'py, PyAny>,
@@ -242,7 +264,6 @@ pub fn time_decisions<'py>(
     let decisions = int_in(decisions, "decisions", 1, i64::MAX, "an integer >= 1")?;
     let warmup = int_in(warmup, "warmup", 0, i64::MAX, "an integer >= 0")?;
     let measurements = measurements([i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref], applied)?;
-    let core = *ctrl.core();
     let (n, w) = (decisions as usize, warmup as usize);
     // Every buffer before the run: a count that does not fit fails at once, MemoryError.
     let mut per_call_ns = try_vec::<u64>(n, "decisions (per-call latencies)")?;
@@ -253,14 +274,20 @@ pub fn time_decisions<'py>(
         totals: &mut totals,
         clock_ns: &mut clock_ns,
     };
-    let t = py.detach(|| run_any(&core, &measurements, buffers, w))?;
+    let (t, h) = if let Ok(m) = ctrl.cast::<ModulatedController>() {
+        let step = Modulated(m.borrow().core());
+        (py.detach(|| run(step, &measurements, buffers, w))?, 0)
+    } else {
+        let core = *ctrl.cast::<Controller>()?.get().core();
+        let t = py.detach(|| run_any(&core, &measurements, buffers, w))?;
+        (t, core.config().horizon)
+    };
     let out = PyDict::new(py);
     out.set_item("per_call_ns", PyArray1::from_vec(py, per_call_ns))?;
     out.set_item("total_evaluations", PyArray1::from_vec(py, totals))?;
     out.set_item("clock_ns", PyArray1::from_vec(py, clock_ns))?;
     out.set_item("batch_ns", t.batch_ns)?;
     out.set_item("chunk_ns", t.chunk_ns)?;
-    let h = core.config().horizon;
     out.set_item("evaluations", t.evaluations[..h].to_vec())?;
     out.set_item("evaluations_min", t.evaluations_min[..h].to_vec())?;
     out.set_item("evaluations_max", t.evaluations_max[..h].to_vec())?;
