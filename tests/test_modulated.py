@@ -115,3 +115,32 @@ def test_a_non_finite_measurement_is_an_error_and_changes_nothing():
         with pytest.raises(ParameterError, match=r"^w_e = "):
             c.step(0.0, 1.0, 0.0, math.inf, 0.0, 2.0)
         assert c.integral == before
+
+
+def test_bench_times_foc_and_deadbeat_beside_the_fcs_strategies():
+    import numpy as np
+
+    from pmsm_fcs.bench.measure import measure
+    from pmsm_fcs.bench.spec import DEFAULT_STRATEGIES, parse_spec
+    from pmsm_fcs.bench.states import STATE_FIELDS
+
+    assert {"foc", "deadbeat"} <= set(DEFAULT_STRATEGIES)
+    n = 50
+    k = np.arange(n, dtype=np.float64)
+    states = {
+        "i_d": 0.01 * np.sin(k),
+        "i_q": 4.0 + 0.1 * np.cos(k),
+        "theta_e": 0.0126 * k,
+        "w_e": np.full(n, 418.9),
+        "i_d_ref": np.zeros(n),
+        "i_q_ref": np.full(n, 4.76),
+        "applied": np.zeros(n, dtype=np.uint8),
+    }
+    args = list(zip(*(states[f].tolist() for f in STATE_FIELDS)))
+    for name in ("foc", "deadbeat", "single"):
+        spec = parse_spec(name)
+        assert spec.name == name
+        row = measure(spec, states, args, 30e3, 200, 100, 20, 0.5, 0.0)
+        assert row["core"]["decisions"] == 200 and row["reference"]["calls"] == 20
+        evaluations = row["core"]["evaluations"]["total_mean"]
+        assert (evaluations == 0) == (name != "single")
