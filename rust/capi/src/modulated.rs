@@ -296,17 +296,17 @@ mod tests {
                 ModulatedConfig::new(30e-6, ModulatedStrategy::Deadbeat),
             )
             .unwrap();
-            let s = core_ctrl
-                .step(&Measurement {
-                    i_d: 0.1,
-                    i_q: 2.0,
-                    theta_e: 0.4,
-                    w_e: 300.0,
-                    i_d_ref: 0.0,
-                    i_q_ref: 3.0,
-                    applied: 0,
-                })
-                .unwrap();
+            // The same measurement as the core's type (`applied` is not read).
+            let same = Measurement {
+                i_d: m.i_d,
+                i_q: m.i_q,
+                theta_e: m.theta_e,
+                w_e: m.w_e,
+                i_d_ref: m.i_d_ref,
+                i_q_ref: m.i_q_ref,
+                applied: 0,
+            };
+            let s = core_ctrl.step(&same).unwrap();
             assert_eq!(out.duty, s.duty);
             assert_eq!(out.u_dq, s.u_dq);
             config.modulator = 9;

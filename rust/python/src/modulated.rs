@@ -256,7 +256,10 @@ impl ModulatedController {
 /// The duty cycles ``(d_a, d_b, d_c)`` of ``modulator`` for the alpha-beta voltage
 /// ``(u_alpha, u_beta)`` [V] at ``vdc`` [V], clamped to [0, 1] (spec "Modulators").
 #[pyfunction]
-#[pyo3(signature = (u_alpha, u_beta, vdc, modulator=Modulator::Svpwm))]
+#[pyo3(
+    signature = (u_alpha, u_beta, vdc, modulator=Modulator::Svpwm),
+    text_signature = "(u_alpha, u_beta, vdc, modulator=\"svpwm\")"
+)]
 fn modulate(
     u_alpha: &Bound<'_, PyAny>,
     u_beta: &Bound<'_, PyAny>,
