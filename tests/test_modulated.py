@@ -53,6 +53,27 @@ def test_rust_equals_the_reference_bit_for_bit(
         assert all(0.0 <= d <= 1.0 for d in a.duty)
 
 
+huge = st.sampled_from([1e300, -1e300, 1e154, -1e160, 1.7e308, 5e-324])
+extreme_steps = st.lists(
+    st.tuples(*(st.one_of(v, huge) for v in (currents, currents, angles, speeds))),
+    min_size=1,
+    max_size=8,
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(strategies_, modulators, extreme_steps)
+def test_extreme_inputs_agree_and_apply_no_voltage_on_overflow(strategy, modulator, seq):
+    motor = pf.MotorParams.paper()
+    rust = pf.ModulatedController(motor, ts=1e-4, strategy=strategy, modulator=modulator)
+    ref = reference.ModulatedController(motor, ts=1e-4, strategy=strategy, modulator=modulator)
+    for i_d, i_q, theta_e, w_e in seq:
+        m = (i_d, i_q, theta_e, w_e, 0.0, 4.0)
+        a, b = rust.step(*m), ref.step(*m)
+        assert (bits(a.duty), bits(a.u_dq), a.limited) == (bits(b.duty), bits(b.u_dq), b.limited)
+        assert all(0.0 <= d <= 1.0 for d in a.duty) and all(math.isfinite(u) for u in a.u_ab)
+
+
 voltages = st.floats(-800.0, 800.0, allow_nan=False)
 
 

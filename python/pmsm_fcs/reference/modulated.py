@@ -203,10 +203,14 @@ class ModulatedController:
             u_c = self._voltage_for(period, i_ref, i_ref)
         u_ab = _mul(u_c, _turn(theta_e + 1.5 * wt))
         vdc = self.motor.vdc
-        scale = limit_scale(u_ab, vdc, self.modulator, self.voltage_limit == "circle")
+        finite = all(math.isfinite(x) for x in (*u_ab, *u_c))
+        circle = self.voltage_limit == "circle"
+        scale = limit_scale(u_ab, vdc, self.modulator, circle) if finite else 0.0
         limited = scale < 1.0
         u_dq = u_c
-        if limited:
+        if not finite:
+            u_ab, u_dq = (0.0, 0.0), (0.0, 0.0)
+        elif limited:
             u_ab = (scale * u_ab[0], scale * u_ab[1])
             u_dq = (scale * u_c[0], scale * u_c[1])
         if self.strategy == "foc" and not limited:

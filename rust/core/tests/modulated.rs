@@ -305,3 +305,61 @@ fn bad_input_is_an_error_naming_it() {
         }
     }
 }
+
+fn any_f64() -> impl proptest::strategy::Strategy<Value = f64> {
+    use proptest::prelude::*;
+    prop_oneof![
+        proptest::num::f64::ANY,
+        Just(f64::MAX),
+        Just(f64::MIN),
+        Just(5e-324),
+        (-2000.0f64..2000.0),
+    ]
+}
+
+fn positive() -> impl proptest::strategy::Strategy<Value = f64> {
+    use proptest::prelude::*;
+    prop_oneof![
+        (-300.0f64..300.0).prop_map(|e| 10f64.powf(e)),
+        1e-3f64..10.0
+    ]
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(512)
+    ))]
+    /// Arbitrary measurements, motors and options never panic: a step is an error (a
+    /// non-finite input, named) or duties in [0, 1] and a finite voltage.
+    #[test]
+    fn steps_are_total(
+        xs in proptest::collection::vec(proptest::array::uniform6(any_f64()), 1..6),
+        (rs, l, psi_f, vdc, ts, f_c) in (positive(), positive(), positive(), positive(),
+                                          positive(), positive()),
+        which in 0usize..3,
+        modulator in 0usize..3,
+        circle in proptest::bool::ANY,
+    ) {
+        let motor = MotorParams { rs, ld: l, lq: l, psi_f, vdc, ..MotorParams::paper() };
+        let config = ModulatedConfig {
+            modulator: Modulator::ALL[modulator],
+            voltage_limit: if circle { VoltageLimit::Circle } else { VoltageLimit::Hexagon },
+            current_bandwidth: f_c,
+            ..ModulatedConfig::new(ts, ModulatedStrategy::ALL[which])
+        };
+        let Ok(mut c) = ModulatedController::new(motor, config) else { return Ok(()) };
+        for x in xs {
+            let m = Measurement {
+                i_d: x[0], i_q: x[1], theta_e: x[2], w_e: x[3], i_d_ref: x[4], i_q_ref: x[5],
+                applied: 0,
+            };
+            match c.step(&m) {
+                Ok(s) => {
+                    proptest::prop_assert!(s.duty.iter().all(|d| (0.0..=1.0).contains(d)));
+                    proptest::prop_assert!(s.u_dq.iter().chain(s.u_ab.iter()).all(|u| u.is_finite()));
+                }
+                Err(_) => proptest::prop_assert!(x.iter().any(|v| !v.is_finite())),
+            }
+        }
+    }
+}

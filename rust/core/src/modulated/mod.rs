@@ -207,13 +207,21 @@ impl ModulatedController {
         };
         let u_ab = mul(u_c, turn(m.theta_e + 1.5 * wt));
         let vdc = self.motor.vdc;
-        let scale = self.config.modulator.limit_scale(
-            u_ab,
-            vdc,
-            self.config.voltage_limit == VoltageLimit::Circle,
-        );
+        // Extreme finite inputs can overflow the voltage: then none is applied (limited).
+        let finite = u_ab.iter().chain(u_c.iter()).all(|x| x.is_finite());
+        let scale = if finite {
+            self.config.modulator.limit_scale(
+                u_ab,
+                vdc,
+                self.config.voltage_limit == VoltageLimit::Circle,
+            )
+        } else {
+            0.0
+        };
         let limited = scale < 1.0;
-        let (u_ab, u_dq) = if limited {
+        let (u_ab, u_dq) = if !finite {
+            ([0.0; 2], [0.0; 2])
+        } else if limited {
             (u_ab.map(|x| scale * x), u_c.map(|x| scale * x))
         } else {
             (u_ab, u_c)
