@@ -158,6 +158,7 @@ class ModulatedController:
     def reset(self) -> None:
         self.integral = (0.0, 0.0)
         self._applied_ab = (0.0, 0.0)
+        self._predicted = None
 
     def _period(self, w_e: float):
         m = self.motor
@@ -186,7 +187,10 @@ class ModulatedController:
         i_ref = (i_d_ref, i_q_ref)
         u_prev = _mul(self._applied_ab, _turn(-(theta_e + 0.5 * wt)))
         a, b = _mul(phi, (i_d, i_q)), _mul(gamma, u_prev)
-        i_next = (a[0] + b[0] + e[0], a[1] + b[1] + e[1])
+        i_model = (a[0] + b[0] + e[0], a[1] + b[1] + e[1])
+        # The last prediction's error, added to this one (the model's bias, e.g. PWM).
+        last = (i_d, i_q) if self._predicted is None else self._predicted
+        i_next = (i_model[0] + (i_d - last[0]), i_model[1] + (i_q - last[1]))
         error = (0.0, 0.0)
         if self.strategy == "foc":
             kp, integral = self.gains[0], self.integral
@@ -217,5 +221,6 @@ class ModulatedController:
             k = self.gains[1] * self.ts
             self.integral = (self.integral[0] + k * error[0], self.integral[1] + k * error[1])
         self._applied_ab = u_ab
+        self._predicted = i_model
         duty = modulate(u_ab[0], u_ab[1], vdc, self.modulator)
         return ModulatedStep(duty, u_dq, u_ab, limited)

@@ -144,6 +144,8 @@ pub struct ModulatedController {
     integral: Cx,
     /// `u(k)`: the alpha-beta voltage decided at `k-1`, applied during `[k, k+1)` [V].
     applied_ab: Cx,
+    /// The model's prediction of `i(k)` made at `k-1` (none after a reset).
+    predicted: Option<Cx>,
 }
 
 impl ModulatedController {
@@ -162,6 +164,7 @@ impl ModulatedController {
             ki,
             integral: [0.0; 2],
             applied_ab: [0.0; 2],
+            predicted: None,
         })
     }
 
@@ -184,6 +187,7 @@ impl ModulatedController {
     pub fn reset(&mut self) {
         self.integral = [0.0; 2];
         self.applied_ab = [0.0; 2];
+        self.predicted = None;
     }
 
     /// One control period. `m.applied` is not read: the controller keeps its own `u(k)`.
@@ -193,11 +197,18 @@ impl ModulatedController {
         let period = self.model.at(m.w_e);
         let wt = m.w_e * self.config.ts;
         let i_ref = [m.i_d_ref, m.i_q_ref];
-        // The delay: i(k+1) from i(k) and u(k), seen in dq at the middle of [k, k+1).
-        let i_next = period.predict(
+        // The delay: i(k+1) from i(k) and u(k), seen in dq at the middle of [k, k+1), plus
+        // the last prediction's error (a constant model bias, such as the PWM pulses' effect
+        // within a period that the average model leaves out, is then integrated out).
+        let i_model = period.predict(
             [m.i_d, m.i_q],
             mul(self.applied_ab, turn(-(m.theta_e + 0.5 * wt))),
         );
+        let last = self.predicted.unwrap_or([m.i_d, m.i_q]);
+        let i_next = [
+            i_model[0] + (m.i_d - last[0]),
+            i_model[1] + (m.i_q - last[1]),
+        ];
         let (u_c, error) = match self.config.strategy {
             ModulatedStrategy::Foc => {
                 foc::voltage(&period, &self.model, self.kp, self.integral, i_next, i_ref)
@@ -235,6 +246,7 @@ impl ModulatedController {
             ];
         }
         self.applied_ab = u_ab;
+        self.predicted = Some(i_model);
         Ok(ModulatedStep {
             duty: self.config.modulator.duty(u_ab, vdc),
             u_dq,
