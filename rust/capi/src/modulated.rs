@@ -208,15 +208,7 @@ pub unsafe extern "C" fn pmsm_fcs_modulated_step(
         let Some(out) = out.as_mut() else {
             return fail(err, PMSM_FCS_ERR_NULL, Message::Null("out"));
         };
-        let meas = Measurement {
-            i_d: m.i_d,
-            i_q: m.i_q,
-            theta_e: m.theta_e,
-            w_e: m.w_e,
-            i_d_ref: m.i_d_ref,
-            i_q_ref: m.i_q_ref,
-            applied: 0,
-        };
+        let meas = measurement(m);
         match inner.step(&meas) {
             Ok(s) => {
                 *out = PmsmFcsModulatedStep {
@@ -233,6 +225,19 @@ pub unsafe extern "C" fn pmsm_fcs_modulated_step(
             }
         }
     })
+}
+
+/// The core's measurement (`applied` is not read by a modulated controller).
+fn measurement(m: &PmsmFcsMeasurement) -> Measurement {
+    Measurement {
+        i_d: m.i_d,
+        i_q: m.i_q,
+        theta_e: m.theta_e,
+        w_e: m.w_e,
+        i_d_ref: m.i_d_ref,
+        i_q_ref: m.i_q_ref,
+        applied: 0,
+    }
 }
 
 /// Zero integrators and a zero voltage for the coming period.
@@ -296,17 +301,7 @@ mod tests {
                 ModulatedConfig::new(30e-6, ModulatedStrategy::Deadbeat),
             )
             .unwrap();
-            // The same measurement as the core's type (`applied` is not read).
-            let same = Measurement {
-                i_d: m.i_d,
-                i_q: m.i_q,
-                theta_e: m.theta_e,
-                w_e: m.w_e,
-                i_d_ref: m.i_d_ref,
-                i_q_ref: m.i_q_ref,
-                applied: 0,
-            };
-            let s = core_ctrl.step(&same).unwrap();
+            let s = core_ctrl.step(&measurement(&m)).unwrap();
             assert_eq!(out.duty, s.duty);
             assert_eq!(out.u_dq, s.u_dq);
             config.modulator = 9;
