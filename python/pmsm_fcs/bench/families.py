@@ -17,6 +17,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from .. import _core, reference
+from . import modulated
 from .spec import Spec
 
 #: The control period the bench's controllers are built for [s] (the paper's).
@@ -62,16 +63,15 @@ FCS = Family(controller=fcs_controller, reference=fcs_reference)
 #: Families measured otherwise than :data:`FCS`: strategy name -> :class:`Family`.
 FAMILIES: dict[str, Family] = {}
 
-
-def _modulated_families() -> None:
-    from .modulated import MODULATED
-
-    FAMILIES.update(dict.fromkeys(_core.MODULATED_STRATEGIES, MODULATED))
+#: The modulated controllers (foc, deadbeat, modulation_limit): :mod:`.modulated`.
+MODULATED = Family(
+    controller=modulated.controller,
+    reference=modulated.reference_controller,
+    call=modulated.call,
+)
+FAMILIES.update(dict.fromkeys(_core.MODULATED_STRATEGIES, MODULATED))
 
 
 def family(spec: Spec) -> Family:
     """The family that measures ``spec``."""
     return FAMILIES.get(spec.strategy, FCS)
-
-
-_modulated_families()

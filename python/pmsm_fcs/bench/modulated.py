@@ -1,15 +1,14 @@
-"""The bench's modulated family (``foc``, ``deadbeat``, ``modulation_limit``): the
-compiled :class:`~pmsm_fcs.ModulatedController` timed on the same recorded states as the
-FCS strategies, one ``step`` a period (``applied`` is not an input: the controller keeps its
-own voltage), beside the pure-Python reference. A modulated step evaluates no candidates:
-its rows count 0 evaluations."""
+"""What the bench's modulated family (``families.MODULATED``: ``foc``, ``deadbeat``,
+``modulation_limit``) builds: the compiled :class:`~pmsm_fcs.ModulatedController`, timed on
+the same recorded states as the FCS strategies, one ``step`` a period (``applied`` is not an
+input: the controller keeps its own voltage), beside the pure-Python reference. A modulated
+step evaluates no candidates: its rows count 0 evaluations."""
 
 from __future__ import annotations
 
 from typing import Any
 
 from .. import _core, reference
-from .families import Family
 from .spec import Spec
 
 
@@ -31,6 +30,3 @@ def call(ctrl: Any):
     return lambda i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref, _applied: step(
         i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref
     )
-
-
-MODULATED = Family(controller=controller, reference=reference_controller, call=call)
