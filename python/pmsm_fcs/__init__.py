@@ -16,14 +16,17 @@ Examples
 
 from __future__ import annotations
 
-from . import engine, errors, motors, plant, reference, simulation, switching, transforms
+from . import engine, errors, modulated, motors, plant, reference, simulation, switching, transforms
 from ._core import (
     MAX_HORIZON,
     Controller,
     Decision,
     Eso,
+    ModulatedController,
+    ModulatedStep,
     MotorParams,
     SpeedPi,
+    modulate,
     set_simd_level,
     simd_level,
     simd_levels,
@@ -56,6 +59,8 @@ __all__ = [
     "CurrentLoop",
     "Decision",
     "Eso",
+    "ModulatedController",
+    "ModulatedStep",
     "MotorParams",
     "OutputPathError",
     "OpenLoopResult",
@@ -71,6 +76,8 @@ __all__ = [
     "engine",
     "errors",
     "metrics",
+    "modulate",
+    "modulated",
     "motors",
     "plant",
     "reference",

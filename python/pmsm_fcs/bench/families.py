@@ -17,6 +17,7 @@ from typing import Any, Callable, Optional
 import numpy as np
 
 from .. import _core, reference
+from . import modulated
 from .spec import Spec
 from .sphere import optimality
 
@@ -35,12 +36,14 @@ class Family:
     ``controller(spec, ts)``: the compiled controller (what ``_core._time_decisions`` and
     ``decide`` take); ``reference(spec, ts)``: the pure-Python one timed beside it, or
     ``None`` when the family has none (its rows then say ``"reference": null``);
-    ``extras``: the family's own measurements (:data:`Extra`), in order.
+    ``extras``: the family's own measurements (:data:`Extra`), in order; ``call(ctrl)``:
+    the callable timed from Python with ``decide``'s seven arguments (default ``decide``).
     """
 
     controller: Callable[[Spec, float], Any]
     reference: Optional[Callable[[Spec, float], Any]] = None
     extras: tuple[Extra, ...] = ()
+    call: Callable[[Any], Callable[..., Any]] = lambda ctrl: ctrl.decide
 
 
 def fcs_controller(spec: Spec, ts: float) -> Any:
@@ -63,6 +66,14 @@ FAMILIES: dict[str, Family] = {
     # Sphere decoding adds its certificate: the gap and the share not optimal.
     "sphere": Family(controller=fcs_controller, reference=fcs_reference, extras=(optimality,)),
 }
+
+#: The modulated controllers (foc, deadbeat, modulation_limit): :mod:`.modulated`.
+MODULATED = Family(
+    controller=modulated.controller,
+    reference=modulated.reference_controller,
+    call=modulated.call,
+)
+FAMILIES.update(dict.fromkeys(_core.MODULATED_STRATEGIES, MODULATED))
 
 
 def family(spec: Spec) -> Family:

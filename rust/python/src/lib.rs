@@ -6,6 +6,7 @@ mod batch;
 mod controller;
 mod envs;
 mod errors;
+mod modulated;
 mod params;
 mod plant;
 mod signals;
@@ -30,5 +31,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     timing::register(m)?;
     simd::register(m)?;
     envs::register(m)?;
+
+    modulated::register(m)?;
     Ok(())
 }
