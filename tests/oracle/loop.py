@@ -2,9 +2,10 @@
 the oracle plant, used only by the tests (``tests/test_engine.py`` holds the Rust loop to
 it). The same order at every period: measure, speed loop every ``speed_divider``
 periods (saturated at the reference limit, ``id*`` from the d-axis rule), decide with
-``u(k)``, log, integrate with ``u(k)``'s voltage held (with the dead-time error of the legs
-that switch from ``u(k-1)``); a state that turns non-finite stops the run with the Rust
-loop's error message.
+``u(k)``, log, integrate with ``u(k)``'s voltage held (with dead time, the legs that
+switch from ``u(k-1)`` against their current keep their old level for ``dead_time``: two
+pieces, as the edges plant of ``rust/sim/src/inverter.rs`` integrates them); a state that
+turns non-finite stops the run with the Rust loop's error message.
 """
 
 from __future__ import annotations
@@ -77,6 +78,9 @@ def run_batch(
         )
     first = configs[0]
     check_shared(configs)
+    if len(configs) > 1 and any(c.dead_time > 0.0 for c in configs):
+        # Drives with dead time step in pieces of their own: one at a time.
+        return [run(c, progress) for c in configs]
     n_drives = len(configs)
     n_max = max(c.n_periods for c in configs)
     ts, div = first.ts, first.speed_divider
@@ -124,26 +128,27 @@ def run_batch(
             m_id, m_iq, m_th, p_ctrl * m_wm, i_d_ref, i_q_ref, applied, details=True
         )
         # 4. Log the true state at t_k and the voltage applied over the period.
-        u_ab = np.array(
-            [
-                _voltage(
-                    table[b],
-                    int(applied[b]),
-                    int(previous[b]),
-                    dead[b],
-                    motors[b].vdc,
-                    x.i_d[b],
-                    x.i_q[b],
-                    x.theta_e[b],
-                )  # fmt: skip
-                for b in range(n_drives)
-            ]
-        )
+        pieces = [
+            _pieces(
+                table[b],
+                int(applied[b]),
+                int(previous[b]),
+                dead[b] * ts,
+                ts,
+                x.i_d[b],
+                x.i_q[b],
+                x.theta_e[b],
+            )  # fmt: skip
+            for b in range(n_drives)
+        ]
+        u_ab = np.array([_average(p, ts) for p in pieces])
         log.record(k, x, applied, i_d_ref, i_q_ref, u_ab, d)
         # 5. Integrate over the period with that voltage held; the decision becomes u(k+1).
         before = plant.state.copy()
         try:
-            if n_drives == 1:  # the plant's plain-float path
+            if n_drives == 1 and len(pieces[0]) > 1:
+                _step_pieces(plant, pieces[0], ts, float(t_load[k, 0]))
+            elif n_drives == 1:  # the plant's plain-float path
                 plant.step((float(u_ab[0, 0]), float(u_ab[0, 1])), ts, float(t_load[k, 0]))
             else:
                 plant.step(u_ab, ts, t_load[k])
@@ -171,27 +176,52 @@ _LEGS = ((0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0), (0, 1, 1), (0, 0, 1), (1, 0
 _H = math.sqrt(3.0) / 2.0
 
 
-def _voltage(table: np.ndarray, state: int, previous: int, dead: float, vdc: float,
-             i_d: float, i_q: float, theta_e: float) -> tuple[float, float]:  # fmt: skip
-    """The period-average alpha-beta voltage: ``state``'s, plus the dead-time error of each
-    leg that rises with its current > 0 (``-dead``) or falls with it < 0 (``+dead``)."""
-    base = (float(table[state, 0]), float(table[state, 1]))
-    if dead == 0.0:
-        return base
+Pieces = list[tuple[tuple[float, float], float]]
+
+
+def _pieces(table: np.ndarray, state: int, previous: int, t_d: float, ts: float,
+            i_d: float, i_q: float, theta_e: float) -> Pieces:  # fmt: skip
+    """The period's pieces ``(u_ab, tau)``: ``state``'s voltage for the whole period, or,
+    when a leg rises with its current > 0 or falls with it < 0, the old level of those legs
+    for ``t_d`` and then ``state``'s."""
+    now = _LEGS[state]
+    if t_d == 0.0:
+        return [((float(table[state, 0]), float(table[state, 1])), ts)]
     c, s = math.cos(theta_e), math.sin(theta_e)
     i_al, i_be = i_d * c - i_q * s, i_d * s + i_q * c
     phases = (i_al, -0.5 * i_al + _H * i_be, -0.5 * i_al - _H * i_be)
-    err = [0.0, 0.0, 0.0]
+    held = list(now)
     for x in range(3):
-        now, before = _LEGS[state][x], _LEGS[previous][x]
-        if now > before and phases[x] > 0.0:
-            err[x] = -dead
-        elif now < before and phases[x] < 0.0:
-            err[x] = dead
-    return (
-        base[0] + vdc * (2.0 / 3.0) * (err[0] - (err[1] + err[2]) * 0.5),
-        base[1] + vdc * (err[1] - err[2]) / math.sqrt(3.0),
-    )
+        before = _LEGS[previous][x]
+        if (now[x] > before and phases[x] > 0.0) or (now[x] < before and phases[x] < 0.0):
+            held[x] = before
+    u = (float(table[state, 0]), float(table[state, 1]))
+    if tuple(held) == now:
+        return [(u, ts)]
+    first = _LEGS.index(tuple(held))
+    return [((float(table[first, 0]), float(table[first, 1])), t_d), (u, ts - t_d)]
+
+
+def _average(pieces: Pieces, ts: float) -> tuple[float, float]:
+    """The period-average alpha-beta voltage of the pieces (a single piece's own)."""
+    if len(pieces) == 1:
+        return pieces[0][0]
+    s = [0.0, 0.0]
+    for u, tau in pieces:
+        s = [s[0] + u[0] * tau, s[1] + u[1] * tau]
+    return (s[0] / ts, s[1] / ts)
+
+
+def _step_pieces(plant: Plant, pieces: Pieces, ts: float, t_l: float) -> None:
+    """The pieces one after another, each by RK4 in ``ceil(substeps tau / ts)`` steps (at
+    least 1, at most ``substeps``) or exactly at held speed."""
+    substeps = plant.substeps
+    try:
+        for u, tau in pieces:
+            plant.substeps = min(substeps, max(1, math.ceil(substeps * tau / ts)))
+            plant.step(u, tau, t_l)
+    finally:
+        plant.substeps = substeps
 
 
 def _speed_step(loop: Any, k: int, w_ref: float, w_m: float, iq_profile: float) -> float:

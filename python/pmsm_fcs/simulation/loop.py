@@ -18,13 +18,15 @@ sample instant ``t_k = k ts`` (k = 0 .. K-1), in this order:
 3. **Decide**: ``ctrl.decide(i_d, i_q, theta_e, p w_m, id*, iq*, u(k))`` where ``u(k)`` is
    the state the inverter holds during ``[t_k, t_{k+1})``: the decision made at ``k-1``
    (``u(0)`` is V0). The new decision becomes ``u(k+1)``: one period of computation delay.
-4. **Log** the true state at ``t_k``, ``u(k)``, the alpha-beta voltage applied over the
-   period (``u(k)``'s, plus the dead-time error of the legs that switch from ``u(k-1)``
-   against their current, when ``dead_time > 0``), the references and the decision's
+4. **Log** the true state at ``t_k``, ``u(k)``, the references and the decision's
    evaluation count and flags.
-5. **Integrate** the plant over ``[t_k, t_{k+1})`` with that voltage held and the load
-   ``T_L(t_k)`` held. A state that is no longer finite stops the run with a
-   :class:`~pmsm_fcs.ParameterError` naming the period, the quantity and the inputs.
+5. **Integrate** the plant over ``[t_k, t_{k+1})`` with the gates of ``u(k)`` and the
+   load ``T_L(t_k)`` held: the pole voltages piece by piece between the leg edges, dead
+   time delaying the edges of the legs that switch against their current (when
+   ``dead_time > 0``; spec, "The edges plant"), and log the alpha-beta voltage averaged
+   over the period (``u(k)``'s plus the dead-time error) and its leg edges. A state that
+   is no longer finite stops the run with a :class:`~pmsm_fcs.ParameterError` naming the
+   period, the quantity and the inputs.
 
 The d-axis reference, the limit and the dead time: docs/conventions.md, "The simulated
 drive".
@@ -76,6 +78,8 @@ def _results(config: SimConfig, t: np.ndarray, out: dict[str, np.ndarray], w_ref
     n = config.n_periods
     col = {name: np.ascontiguousarray(a[:n]) for name, a in out.items()}
     col["evaluations"] = col["evaluations"].astype(np.int64)
+    if "d_a" in col:
+        col["duty"] = np.stack([col.pop(f"d_{x}") for x in "abc"], axis=1)
     return Results(
         t=t[:n].copy(),
         T_L=np.ascontiguousarray(t_load[:n]),

@@ -8,7 +8,7 @@ import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -19,6 +19,8 @@ RESULT_FIELDS = (
     "t", "i_d", "i_q", "i_a", "i_b", "i_c", "w_m", "theta_e", "T_e", "T_L", "state",
     "i_d_ref", "i_q_ref", "w_ref", "evaluations", "limited", "fault", "u_alpha", "u_beta",
 )  # fmt: skip
+#: Logged arrays kept beside those (npz only; ``None`` when absent): see :class:`Results`.
+EXTRA_FIELDS = ("duty", "edges")
 #: The unit of each logged array (SI; speeds mechanical; "" for a count or a flag): the
 #: CSV's column names are ``"name [unit]"`` (``"i_d [A]"``), or the name alone.
 UNITS = {
@@ -54,6 +56,12 @@ class Results:
     dead-time error when the plant has one). ``metadata`` is the configuration
     (:meth:`SimConfig.to_dict`; :meth:`SimConfig.from_dict` rebuilds it). Units:
     :data:`UNITS`; conventions: docs/conventions.md.
+
+    Two arrays of the closed loop are not among :data:`RESULT_FIELDS` (the CSV's columns)
+    and are ``None`` for results that lack them (a CSV file, an older npz): ``duty``,
+    shape (K, 3), the duty cycles of legs a, b, c commanded for ``[t_k, t_{k+1})`` (an FCS
+    state's legs, 0 or 1), and ``edges``, shape (K,), the pole edges (leg transitions) the
+    plant made in that period, dead time included. :meth:`metrics` reads both.
     """
 
     t: np.ndarray
@@ -76,6 +84,8 @@ class Results:
     u_alpha: np.ndarray
     u_beta: np.ndarray
     metadata: dict[str, Any] = field(default_factory=dict)
+    duty: Optional[np.ndarray] = field(default=None, repr=False)
+    edges: Optional[np.ndarray] = field(default=None, repr=False)
 
     @property
     def ts(self) -> float:
@@ -100,12 +110,29 @@ class Results:
                 f"{self.t[0]!r} to {self.t[-1]!r} s)"
             )
         meta = dict(self.metadata, window=[t0, t1])
-        return Results(**{k: v[keep] for k, v in self.arrays().items()}, metadata=meta)
+        extra = {k: v[keep] for k, v in self.extras().items()}
+        return Results(**{k: v[keep] for k, v in self.arrays().items()}, metadata=meta, **extra)
+
+    def extras(self) -> dict[str, np.ndarray]:
+        """The arrays beyond :data:`RESULT_FIELDS` that this run has (``duty``,
+        ``edges``)."""
+        return {k: getattr(self, k) for k in EXTRA_FIELDS if getattr(self, k) is not None}
+
+    def metrics(self, t0: float, t1: float, **kw: Any) -> dict[str, Any]:
+        """Distortion and switching frequency over ``t0 <= t < t1``: ``thd50`` and ``td``
+        of the plant's current between the samples (the run replayed at ``points``
+        instants a period), ``f_sw`` (leg edges / 6 T), and ``thd50_sampled``,
+        ``td_sampled`` of the samples at ``t_k`` (the figures the project reported
+        before); :func:`pmsm_fcs.analysis.continuous.run_metrics` (spec, "Distortion of
+        the real current") for the keywords and the other entries."""
+        from ..analysis.continuous import run_metrics
+
+        return run_metrics(self, t0, t1, **kw)
 
     def save_npz(self, path: Any) -> None:
         """Write the arrays and the metadata (as a JSON string ``metadata``) to ``path``."""
         data: dict[str, Any] = dict(self.arrays(), metadata=np.array(json.dumps(self.metadata)))
-        np.savez(path, **data)
+        np.savez(path, **data, **self.extras())
 
     @classmethod
     def load_npz(cls, path: Any) -> Results:
@@ -117,7 +144,8 @@ class Results:
                 name: data[name] if name in data else np.full(n, np.nan) for name in RESULT_FIELDS
             }
             meta = json.loads(str(data["metadata"]))
-        return cls(**arrays, metadata=meta)
+            extra = {k: data[k] for k in EXTRA_FIELDS if k in data}
+        return cls(**arrays, metadata=meta, **extra)
 
     def save_csv(self, path: Any, metadata_path: Any = None) -> None:
         """Write one row per sample to ``path``, the columns named with their units
@@ -227,4 +255,4 @@ class Results:
         return fig
 
 
-__all__ = ["RESULT_FIELDS", "UNITS", "Results", "column_name", "sidecar_path"]
+__all__ = ["EXTRA_FIELDS", "RESULT_FIELDS", "UNITS", "Results", "column_name", "sidecar_path"]

@@ -5,6 +5,7 @@ mod args;
 mod batch;
 mod controller;
 mod errors;
+mod fine;
 mod params;
 mod plant;
 mod signals;

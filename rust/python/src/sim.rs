@@ -15,7 +15,7 @@ use pyo3::exceptions::{PyMemoryError, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict};
 
-fn sim_err(e: sim::SimError, drive: Option<usize>) -> PyErr {
+pub(crate) fn sim_err(e: sim::SimError, drive: Option<usize>) -> PyErr {
     let msg = match drive {
         Some(b) => format!("drive {b}: {e}"),
         None => e.to_string(),
@@ -68,6 +68,18 @@ pub struct SpeedSpec {
     i_d_ref: sim::DAxis,
     #[pyo3(attribute)]
     i_q_limit: Option<f64>,
+}
+
+impl PlantSpec {
+    /// The plant this part describes for the control period `ts`.
+    pub(crate) fn plant(&self, ts: f64) -> Result<sim::Plant, core_::Error> {
+        if self.held_speed {
+            sim::Plant::held_speed(self.motor, ts, self.w_m0)
+        } else {
+            sim::Plant::free(self.motor, ts, self.substeps)
+        }
+        .and_then(|p0| p0.with_dead_time(self.dead_time))
+    }
 }
 
 /// `i_d_ref`: a finite number [A] or `"mtpa"`.
@@ -234,16 +246,17 @@ const CHUNK_SECONDS: f64 = 0.04;
 /// Output arrays of B drives x K periods, drive-major, allocated once per call.
 struct Outputs {
     k: usize,
-    f: [Vec<f64>; 12],
+    f: [Vec<f64>; 15],
     state: Vec<u8>,
+    edges: Vec<u8>,
     evaluations: Vec<u32>,
     limited: Vec<bool>,
     fault: Vec<bool>,
 }
 
-const FLOAT_NAMES: [&str; 12] = [
+const FLOAT_NAMES: [&str; 15] = [
     "i_d", "i_q", "w_m", "theta_e", "i_a", "i_b", "i_c", "T_e", "i_d_ref", "i_q_ref", "u_alpha",
-    "u_beta",
+    "u_beta", "d_a", "d_b", "d_c",
 ];
 
 impl Outputs {
@@ -252,7 +265,7 @@ impl Outputs {
         let n = b.checked_mul(k).ok_or_else(|| {
             PyMemoryError::new_err(format!("{what}: {b} drives x {k} periods do not fit"))
         })?;
-        let mut f: [Vec<f64>; 12] = Default::default();
+        let mut f: [Vec<f64>; 15] = Default::default();
         for v in &mut f {
             *v = zeroed(n, what)?;
         }
@@ -260,6 +273,7 @@ impl Outputs {
             k,
             f,
             state: zeroed(n, what)?,
+            edges: zeroed(n, what)?,
             evaluations: zeroed(n, what)?,
             limited: zeroed(n, what)?,
             fault: zeroed(n, what)?,
@@ -270,7 +284,8 @@ impl Outputs {
     fn traces(&mut self) -> Vec<sim::Trace<'_>> {
         let k = self.k;
         let b = self.state.len() / k;
-        let [i_d, i_q, w_m, th, i_a, i_b, i_c, t_e, idr, iqr, u_al, u_be] = &mut self.f;
+        let [i_d, i_q, w_m, th, i_a, i_b, i_c, t_e, idr, iqr, u_al, u_be, d_a, d_b, d_c] =
+            &mut self.f;
         let (mut i_d, mut i_q, mut w_m, mut th) = (
             i_d.chunks_mut(k),
             i_q.chunks_mut(k),
@@ -280,6 +295,8 @@ impl Outputs {
         let (mut i_a, mut i_b, mut i_c) = (i_a.chunks_mut(k), i_b.chunks_mut(k), i_c.chunks_mut(k));
         let (mut t_e, mut idr, mut iqr) = (t_e.chunks_mut(k), idr.chunks_mut(k), iqr.chunks_mut(k));
         let (mut u_al, mut u_be) = (u_al.chunks_mut(k), u_be.chunks_mut(k));
+        let (mut d_a, mut d_b, mut d_c) = (d_a.chunks_mut(k), d_b.chunks_mut(k), d_c.chunks_mut(k));
+        let mut edges = self.edges.chunks_mut(k);
         let mut state = self.state.chunks_mut(k);
         let mut evals = self.evaluations.chunks_mut(k);
         let mut limited = self.limited.chunks_mut(k);
@@ -301,6 +318,10 @@ impl Outputs {
                 state: state.next().unwrap_or_default(),
                 u_alpha: u_al.next().unwrap_or_default(),
                 u_beta: u_be.next().unwrap_or_default(),
+                d_a: d_a.next().unwrap_or_default(),
+                d_b: d_b.next().unwrap_or_default(),
+                d_c: d_c.next().unwrap_or_default(),
+                edges: edges.next().unwrap_or_default(),
                 evaluations: evals.next().unwrap_or_default(),
                 limited: limited.next().unwrap_or_default(),
                 fault: fault.next().unwrap_or_default(),
@@ -325,6 +346,7 @@ impl Outputs {
             put!(name, v);
         }
         put!("state", self.state);
+        put!("edges", self.edges);
         put!("evaluations", self.evaluations);
         put!("limited", self.limited);
         put!("fault", self.fault);
@@ -364,9 +386,9 @@ impl Outputs {
 /// Returns
 /// -------
 /// dict of ndarray, shape (B, K)
-///     ``i_d, i_q, w_m, theta_e, i_a, i_b, i_c, T_e, i_d_ref, i_q_ref, u_alpha, u_beta``
-///     (float64),
-///     ``state`` (uint8), ``evaluations`` (uint32), ``limited``, ``fault`` (bool).
+///     ``i_d, i_q, w_m, theta_e, i_a, i_b, i_c, T_e, i_d_ref, i_q_ref, u_alpha, u_beta,
+///     d_a, d_b, d_c`` (float64), ``state``, ``edges`` (uint8), ``evaluations`` (uint32),
+///     ``limited``, ``fault`` (bool).
 ///
 /// Raises
 /// ------
@@ -464,13 +486,7 @@ pub fn simulate_closed_loop<'py>(
     let mut drives = Vec::with_capacity(b);
     for (i, (p, s)) in plants.iter().zip(&speed_loops).enumerate() {
         let err = |e| sim_err(sim::SimError::Core(e), (b > 1).then_some(i));
-        let plant = if p.held_speed {
-            sim::Plant::held_speed(p.motor, ts, p.w_m0)
-        } else {
-            sim::Plant::free(p.motor, ts, p.substeps)
-        }
-        .and_then(|p0| p0.with_dead_time(p.dead_time))
-        .map_err(err)?;
+        let plant = p.plant(ts).map_err(err)?;
         // The speed loop saturates its output (and its anti-windup) at the reference limit:
         // tuned on the controller's model with that limit in place of i_max.
         let limit = s
@@ -585,5 +601,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mtpa_i_d, m)?)?;
     m.add_class::<crate::plant::Plant>()?;
     m.add_function(wrap_pyfunction!(simulate_closed_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(crate::fine::fine_currents, m)?)?;
     Ok(())
 }

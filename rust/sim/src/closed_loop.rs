@@ -13,84 +13,23 @@
 //!    decoding is warm-started from the optimal sequence of the decision of k-1 (none at
 //!    k = 0), which changes how many nodes it visits, not the decision (it is exact, spec
 //!    §5) unless its node budget is hit;
-//! 4. log the true state at `t_k`, `u(k)`, the alpha-beta voltage the inverter applies
-//!    over the period (that of `u(k)`, with the dead-time error of the legs switching from
-//!    `u(k-1)`, [`Plant::voltage`]), the references and the decision's evaluation count
-//!    and flags;
-//! 5. integrate the plant over the period with that voltage and `T_L(t_k)` held; the
-//!    decision becomes `u(k+1)` (one period of computation delay, paper Section 3).
+//! 4. log the true state at `t_k`, `u(k)`, the references and the decision's evaluation
+//!    count and flags;
+//! 5. integrate the plant over the period with the gates of `u(k)` and `T_L(t_k)` held
+//!    ([`Plant::step_gates`]: the pole voltages piece by piece, dead time shifting the
+//!    edges of the legs that switch against their current), and log the period's average
+//!    alpha-beta voltage and its leg edges; the decision becomes `u(k+1)` (one period of
+//!    computation delay, paper Section 3).
 
+use crate::inverter::{Gates, Legs};
 use crate::plant::{py_mod, Lanes, Plant, PlantState};
+use crate::references::DAxis;
 use crate::sensors::{measure, Sensors, NOISE_COLUMNS};
 use crate::speed_loop::SpeedLoop;
 use crate::transforms::Rotation;
 use crate::SimError;
 use core::f64::consts::TAU;
-use pmsm_fcs_core::{Controller, Decision, Measurement, MotorParams, Outcome, MAX_HORIZON};
-
-/// How a drive's d-axis current reference follows from its q-axis one.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum DAxis {
-    /// `id* = ` the given constant [A] (0 by default: the usual choice for a surface motor).
-    Constant(f64),
-    /// Maximum torque per ampere on the controller's model of the motor, [`mtpa_i_d`].
-    Mtpa,
-}
-
-impl Default for DAxis {
-    fn default() -> Self {
-        DAxis::Constant(0.0)
-    }
-}
-
-impl DAxis {
-    /// `id*` for `iq*` on the controller's `motor`.
-    #[inline]
-    pub fn i_d_ref(self, motor: &MotorParams, i_q_ref: f64) -> f64 {
-        match self {
-            DAxis::Constant(v) => v,
-            DAxis::Mtpa => mtpa_i_d(motor, i_q_ref),
-        }
-    }
-}
-
-/// The maximum-torque-per-ampere d-axis current for the q-axis current `i_q` [A].
-///
-/// `T_e ~ psi_f i_q + (Ld - Lq) i_d i_q` (eq. 3) at a fixed `|i|` is largest where its
-/// derivative along the current circle vanishes: with `a = Lq - Ld`,
-/// `psi_f i_d - a (i_d^2 - i_q^2) = 0`, whose root of the right sign is
-/// `i_d = (psi_f - sqrt(psi_f^2 + 4 a^2 i_q^2)) / (2 a)` (Morimoto, Takeda, Hirasa,
-/// Taniguchi, IEEE Trans. Ind. Appl. 26(5), 1990, eq. 5, which writes the same point as
-/// `(psi_f - sqrt(psi_f^2 + 8 a^2 I^2)) / (4 a)` of the amplitude `I`). Computed as
-/// `-2 a i_q^2 / (psi_f + sqrt(psi_f^2 + 4 a^2 i_q^2))`, the same value without the
-/// cancellation, which gives 0 for a non-salient motor (`a = 0`): negative `i_d` for
-/// `Lq > Ld`, positive for `Ld > Lq`.
-#[inline]
-pub fn mtpa_i_d(motor: &MotorParams, i_q: f64) -> f64 {
-    let a = motor.lq - motor.ld;
-    let psi = motor.psi_f;
-    -2.0 * a * i_q * i_q / (psi + (psi * psi + 4.0 * a * a * i_q * i_q).sqrt())
-}
-
-/// The default limit of the speed loop's `iq*` [A] for the controller's `motor` and
-/// period `ts`: `i_max` less the one-period ripple bound `2 vdc ts / (3 sqrt(3) L)`,
-/// `L = min(Ld, Lq)`, and never below `i_max / 2`.
-///
-/// The cost removes every candidate whose predicted `|i_d|` or `|i_q|` exceeds `i_max`
-/// (spec §4), so a reference at `i_max` loses every candidate whose ripple crosses it and
-/// the mean current falls short (paper motor, `single`, 1000 rpm: mean `i_q` 9.72 A at
-/// `iq* = 10 A`). In one period the eight states move the predicted current to the
-/// centre and the six corners of a hexagon of radius `R = 2 vdc ts / (3 L)` (the largest
-/// voltage vector, `2 vdc / 3`, over `ts` on the inductance); any reference inside it is
-/// within `R / sqrt(3)` (the circumradius of the hexagon's triangles) of one of them, so
-/// the candidate nearest the reference stays below `i_max` when the reference is
-/// `R / sqrt(3)` below it. For the paper's motor at 30 us that is 0.42 A (limit 9.58 A;
-/// the largest one-period step measured in closed loop is 0.43 A). The floor keeps a
-/// usable reference for a motor whose step is as large as its limit.
-pub fn default_i_q_limit(motor: &MotorParams, ts: f64) -> f64 {
-    let margin = 2.0 * motor.vdc * ts / (3.0 * 3f64.sqrt() * motor.ld.min(motor.lq));
-    (motor.i_max - margin).max(0.5 * motor.i_max)
-}
+use pmsm_fcs_core::{Controller, Decision, Measurement, Outcome, MAX_HORIZON};
 
 /// The per-period inputs of one drive, each of length K (the run's number of periods).
 #[derive(Clone, Copy, Debug)]
@@ -125,9 +64,16 @@ pub struct Trace<'a> {
     /// `u(k)`, the state applied during `[t_k, t_{k+1})`.
     pub state: &'a mut [u8],
     /// The alpha-beta voltage applied over `[t_k, t_{k+1})`, period average [V]
-    /// ([`Plant::voltage`]: `u(k)`'s, with the dead-time error).
+    /// (`u(k)`'s, with the dead-time error: [`Plant::step_gates`]).
     pub u_alpha: &'a mut [f64],
     pub u_beta: &'a mut [f64],
+    /// The duty cycles of legs a, b, c commanded for `[t_k, t_{k+1})` (an FCS state's
+    /// legs, 0 or 1).
+    pub d_a: &'a mut [f64],
+    pub d_b: &'a mut [f64],
+    pub d_c: &'a mut [f64],
+    /// Pole edges (leg transitions) inside `[t_k, t_{k+1})`, dead time included.
+    pub edges: &'a mut [u8],
     /// Evaluations of the decision made at `t_k`, summed over the levels, and its flags.
     pub evaluations: &'a mut [u32],
     pub limited: &'a mut [bool],
@@ -151,6 +97,10 @@ impl Trace<'_> {
             ("state", self.state.len()),
             ("u_alpha", self.u_alpha.len()),
             ("u_beta", self.u_beta.len()),
+            ("d_a", self.d_a.len()),
+            ("d_b", self.d_b.len()),
+            ("d_c", self.d_c.len()),
+            ("edges", self.edges.len()),
             ("evaluations", self.evaluations.len()),
             ("limited", self.limited.len()),
             ("fault", self.fault.len()),
@@ -240,8 +190,9 @@ pub struct DriveState {
     pub speed_loop: SpeedLoop,
     /// `u(k)`, the state the inverter holds during `[t_k, t_{k+1})`.
     pub applied: u8,
-    /// `u(k-1)`, the state before it (for the dead time of the legs that switch).
-    pub previous: u8,
+    /// The inverter's legs at `t_k`: the gate levels of `u(k-1)` and any edge that dead
+    /// time carries into period k.
+    pub legs: Legs,
     /// The `id*` and `iq*` in force, held between speed-loop instants [A].
     pub i_d_ref: f64,
     pub i_q_ref: f64,
@@ -268,7 +219,7 @@ impl Drive {
             x,
             speed_loop: self.speed_loop,
             applied: 0,
-            previous: 0,
+            legs: Legs::default(),
             i_d_ref: 0.0, // set at k = 0, a speed-loop instant
             i_q_ref: 0.0,
             d_axis: self.d_axis,
@@ -376,7 +327,7 @@ pub(crate) fn run<const L: usize>(
     let mut loops = core::array::from_fn::<_, L, _>(|l| states[l].speed_loop);
     let mut x = core::array::from_fn::<_, L, _>(|l| states[l].x);
     let mut applied = core::array::from_fn::<_, L, _>(|l| states[l].applied);
-    let mut previous = core::array::from_fn::<_, L, _>(|l| states[l].previous);
+    let mut legs = core::array::from_fn::<_, L, _>(|l| states[l].legs);
     let mut i_d_ref = core::array::from_fn::<_, L, _>(|l| states[l].i_d_ref);
     let mut i_q_ref = core::array::from_fn::<_, L, _>(|l| states[l].i_q_ref);
     let d_axis = core::array::from_fn::<_, L, _>(|l| states[l].d_axis);
@@ -388,6 +339,8 @@ pub(crate) fn run<const L: usize>(
     let mut next = [0u8; L];
     let mut t_l = [0.0; L];
     let mut u = [[0.0; 2]; L];
+    let mut gates = [Gates::state(0); L];
+    let mut single = [Some(0u8); L];
     let mut rot = [Rotation { sin: 0.0, cos: 1.0 }; L];
     let mut result = Ok(());
     'periods: for k in periods {
@@ -445,18 +398,40 @@ pub(crate) fn run<const L: usize>(
             tr.i_d_ref[k] = i_d_ref[l];
             tr.i_q_ref[k] = i_q_ref[l];
             tr.state[k] = applied[l];
-            u[l] = plants.plant(l).voltage(applied[l], previous[l], &phases);
-            [tr.u_alpha[k], tr.u_beta[k]] = u[l];
+            gates[l] = Gates::state(applied[l]);
+            [tr.d_a[k], tr.d_b[k], tr.d_c[k]] = gates[l].start.map(|g| f64::from(u8::from(g)));
+            single[l] = plants.plant(l).single_state(&legs[l], &gates[l], &phases);
             tr.evaluations[k] = d.evaluations.iter().sum();
             tr.limited[k] = d.limited;
             tr.fault[k] = d.fault;
             next[l] = d.state;
             t_l[l] = inp.t_load[k];
         }
-        // 5. Integrate over the period with u(k)'s voltage held; the decision becomes
-        // u(k+1).
+        // 5. Integrate over the period with u(k)'s gates; the decision becomes u(k+1).
+        // When every lane holds one state over the whole period (FCS, no edge delayed by
+        // dead time), the lanes share one RK4 pass.
         let before = x;
-        plants.step(&mut x, &rot, &u, &t_l);
+        if single.iter().all(Option::is_some) {
+            for l in 0..L {
+                let s = single[l].unwrap_or(0);
+                u[l] = plants.plant(l).voltages()[s as usize];
+                let edges = Plant::single_legs(&mut legs[l], &gates[l]);
+                let tr = &mut *traces[l];
+                [tr.u_alpha[k], tr.u_beta[k]] = u[l];
+                tr.edges[k] = edges as u8;
+            }
+            plants.step(&mut x, &rot, &u, &t_l);
+        } else {
+            for l in 0..L {
+                let p =
+                    plants
+                        .plant(l)
+                        .step_gates(&mut x[l], &mut legs[l], &gates[l], t_l[l], &mut []);
+                let tr = &mut *traces[l];
+                [tr.u_alpha[k], tr.u_beta[k]] = p.u_ab;
+                tr.edges[k] = p.edges.min(255) as u8;
+            }
+        }
         // The state the loop computed must stay finite: absurd but finite inputs (a load of
         // 1e6 N m, a start at 1e300 rad/s) overflow it, and a NaN would otherwise run on.
         for l in 0..L {
@@ -476,7 +451,6 @@ pub(crate) fn run<const L: usize>(
                 break 'periods;
             }
         }
-        previous = applied;
         applied = next;
     }
     for (l, s) in states.into_iter().enumerate() {
@@ -484,7 +458,7 @@ pub(crate) fn run<const L: usize>(
             x: x[l],
             speed_loop: loops[l],
             applied: applied[l],
-            previous: previous[l],
+            legs: legs[l],
             i_d_ref: i_d_ref[l],
             i_q_ref: i_q_ref[l],
             d_axis: d_axis[l],
@@ -494,38 +468,4 @@ pub(crate) fn run<const L: usize>(
         };
     }
     result
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn mtpa_zeroes_the_torque_derivative_on_the_current_circle() {
-        let m = MotorParams {
-            ld: 5e-3,
-            lq: 12e-3,
-            ..MotorParams::paper()
-        };
-        let i_q: f64 = 7.0;
-        let i_d = mtpa_i_d(&m, i_q);
-        assert!(i_d < 0.0);
-        // psi_f i_d - (Lq - Ld) (i_d^2 - i_q^2) = 0 (the condition of the docs).
-        let a = m.lq - m.ld;
-        assert!((m.psi_f * i_d - a * (i_d * i_d - i_q * i_q)).abs() < 1e-12);
-        assert_eq!(mtpa_i_d(&MotorParams::paper(), i_q), 0.0);
-        assert_eq!(DAxis::Constant(-1.5).i_d_ref(&m, i_q), -1.5);
-        assert_eq!(DAxis::default().i_d_ref(&m, i_q), 0.0);
-    }
-
-    #[test]
-    fn default_limit_is_the_ripple_bound_below_i_max() {
-        let m = MotorParams::paper();
-        let r = 2.0 * m.vdc * 30e-6 / (3.0 * m.ld);
-        let got = default_i_q_limit(&m, 30e-6);
-        assert!((got - (m.i_max - r / 3f64.sqrt())).abs() < 1e-12);
-        assert!((9.57..9.58).contains(&got));
-        let tiny = MotorParams { i_max: 0.1, ..m };
-        assert_eq!(default_i_q_limit(&tiny, 30e-6), 0.05);
-    }
 }

@@ -19,7 +19,11 @@
 mod batch;
 mod closed_loop;
 mod expm;
+mod fine;
+mod held;
+mod inverter;
 mod plant;
+mod references;
 mod rk4;
 mod sensors;
 mod speed_loop;
@@ -27,10 +31,11 @@ mod state;
 pub mod transforms;
 
 pub use batch::{simulate_batch, BatchRun, LANES};
-pub use closed_loop::{
-    check, default_i_q_limit, mtpa_i_d, simulate, DAxis, Drive, DriveState, Finish, Inputs, Trace,
-};
+pub use closed_loop::{check, simulate, Drive, DriveState, Finish, Inputs, Trace};
+pub use fine::{centred, replay, Logged};
+pub use inverter::{Gates, Legs, Period, MAX_TOGGLES};
 pub use plant::{py_mod, torque, voltages_ab, Plant, PlantState, DEFAULT_SUBSTEPS, MAX_SUBSTEPS};
+pub use references::{default_i_q_limit, mtpa_i_d, DAxis};
 pub use sensors::{measure, Sensors, NOISE_COLUMNS};
 pub use speed_loop::{
     EsoGains, SpeedLoop, SpeedLoopKind, DEFAULT_SPEED_DIVIDER, ESO_PRESETS, SPEED_LOOPS,

@@ -23,6 +23,7 @@
 //! The electrical angle is wrapped into `[0, 2 pi)` after every period.
 
 use crate::expm::{expm, Mat5};
+use crate::held::{apply, Exact};
 use crate::rk4::Rk4;
 use crate::transforms::Rotation;
 use core::f64::consts::TAU;
@@ -80,10 +81,12 @@ pub fn torque(m: &MotorParams, x: &PlantState) -> f64 {
 #[derive(Clone, Copy, Debug)]
 enum Integrator {
     Rk4(Rk4<1>),
-    /// Rows i_d and i_q of `exp(A ts)` for `(i_d, i_q, u_d, u_q, 1)`, at speed `w_m`.
+    /// Rows i_d and i_q of `exp(A ts)` for `(i_d, i_q, u_d, u_q, 1)`, at speed `w_m`, and
+    /// the closed form of those rows for pieces of any length (`held.rs`).
     Held {
         w_m: f64,
         rows: [[f64; 5]; 2],
+        exact: Exact,
     },
 }
 
@@ -146,13 +149,15 @@ impl Plant {
             integrator: Integrator::Held {
                 w_m,
                 rows: [phi[0], phi[1]],
+                exact: Exact::new(&motor, w_e),
             },
             dead: 0.0,
         })
     }
 
     /// This plant with an inverter dead time `t_d` [s] per leg transition (`0 <= t_d <
-    /// ts`; 0 is the ideal inverter). See [`Plant::voltage`] for the model.
+    /// ts`; 0 is the ideal inverter): each gate edge is delayed by `t_d` or not at all,
+    /// by the sign of the phase current (`inverter.rs`, [`Plant::step_gates`]).
     pub fn with_dead_time(self, t_d: f64) -> Result<Self, Error> {
         if !(t_d.is_finite() && t_d >= 0.0 && t_d < self.ts) {
             return Err(Error::parameter(
@@ -170,43 +175,6 @@ impl Plant {
     /// The dead time [s].
     pub fn dead_time(&self) -> f64 {
         self.dead * self.ts
-    }
-
-    /// The alpha-beta voltage [V] the inverter applies over a period, on average, when it
-    /// switches from `previous` (held in the period before) to `state`, with the phase
-    /// currents `phases` [A] at the period's start.
-    ///
-    /// Ideal inverter: the voltage of `state` (spec §2). With dead time `t_d`, a leg that
-    /// switches waits `t_d` with both switches open and the current flows through a
-    /// diode: a rising leg (0 -> 1) with `i_x > 0` stays at the lower rail for `t_d`, a
-    /// falling leg (1 -> 0) with `i_x < 0` stays at the upper rail; the other transitions
-    /// commutate at once. So the leg's pole voltage averaged over the period is off by
-    /// `-vdc t_d / ts` (rising, `i_x > 0`), `+vdc t_d / ts` (falling, `i_x < 0`), or 0,
-    /// and the legs' errors map to alpha-beta as the states do. A leg switches at most once
-    /// a period (at its start), so this is the exact period average of the pole voltages;
-    /// the pulse is spread over the period, and the current's sign is the one at `t_k`
-    /// (a zero crossing inside the dead time is neglected).
-    #[inline]
-    pub fn voltage(&self, state: u8, previous: u8, phases: &[f64; 3]) -> [f64; 2] {
-        let base = self.voltages[(state & 7) as usize];
-        if self.dead == 0.0 {
-            return base;
-        }
-        let now = pmsm_fcs_core::switching::STATES[(state & 7) as usize];
-        let before = pmsm_fcs_core::switching::STATES[(previous & 7) as usize];
-        let mut err = [0.0; 3];
-        for x in 0..3 {
-            if now[x] > before[x] && phases[x] > 0.0 {
-                err[x] = -self.dead;
-            } else if now[x] < before[x] && phases[x] < 0.0 {
-                err[x] = self.dead;
-            }
-        }
-        let vdc = self.motor.vdc;
-        [
-            base[0] + vdc * (2.0 / 3.0) * (err[0] - (err[1] + err[2]) * 0.5),
-            base[1] + vdc * (err[1] - err[2]) / 3f64.sqrt(),
-        ]
     }
 
     pub fn motor(&self) -> &MotorParams {
@@ -284,15 +252,41 @@ impl Plant {
                 c.step(&mut xs, [v_d], [v_q], self.ts, &[t_l]);
                 *x = xs[0];
             }
-            Integrator::Held { w_m, rows: [r, s] } => {
-                let (i_d, i_q) = (x.i_d, x.i_q);
-                x.i_d = r[0] * i_d + r[1] * i_q + r[2] * v_d + r[3] * v_q + r[4];
-                x.i_q = s[0] * i_d + s[1] * i_q + s[2] * v_d + s[3] * v_q + s[4];
+            Integrator::Held { w_m, rows, .. } => {
+                (x.i_d, x.i_q) = apply(rows, x.i_d, x.i_q, v_d, v_q);
                 x.w_m = *w_m;
                 x.theta_e += self.motor.p as f64 * w_m * self.ts;
             }
         }
+        self.wrap(x);
+    }
+
+    /// The angle wrapped into `[0, 2 pi)`, as after every period.
+    #[inline(always)]
+    pub(crate) fn wrap(&self, x: &mut PlantState) {
         x.theta_e = py_mod(x.theta_e, TAU);
+    }
+
+    /// A piece of `tau` [s] (inside a period; the angle is not wrapped) with the
+    /// alpha-beta voltage `u_ab` [V] and the load `t_l` held: exact at held speed
+    /// (`held.rs`); RK4 otherwise, in `ceil(substeps tau / ts)` equal steps, so that no
+    /// step is longer than the full period's.
+    pub(crate) fn piece(&self, x: &mut PlantState, u_ab: [f64; 2], tau: f64, t_l: f64) {
+        let (v_d, v_q) = Rotation::new(x.theta_e).ab_to_dq(u_ab[0], u_ab[1]);
+        match &self.integrator {
+            Integrator::Rk4(c) => {
+                let mut short = *c;
+                let steps = (c.substeps as f64 * tau / self.ts).ceil();
+                short.substeps = (steps as u32).clamp(1, c.substeps);
+                let mut xs = [*x];
+                short.step(&mut xs, [v_d], [v_q], tau, &[t_l]);
+                *x = xs[0];
+            }
+            Integrator::Held { w_m, exact, .. } => {
+                (x.i_d, x.i_q) = apply(&exact.rows(tau), x.i_d, x.i_q, v_d, v_q);
+                x.theta_e += self.motor.p as f64 * w_m * tau;
+            }
+        }
     }
 }
 
@@ -435,29 +429,6 @@ mod tests {
         let decay = (-motor.rs * 30e-6 / motor.ld).exp();
         assert!((x.i_d - 2.0 * decay).abs() < 1e-14);
         assert!((x.i_q + 3.0 * decay).abs() < 1e-14);
-    }
-
-    #[test]
-    fn dead_time_shifts_only_the_legs_switching_against_their_current() {
-        let m = MotorParams::paper();
-        let ideal = Plant::free(m, 30e-6, 4).unwrap();
-        let plant = ideal.with_dead_time(3e-6).unwrap();
-        assert_eq!(plant.dead_time(), 3e-6);
-        let v = voltages_ab(m.vdc);
-        // V0 -> V1: leg a rises; with i_a > 0 it stays low for t_d: a tenth of V1 lost.
-        let got = plant.voltage(1, 0, &[2.0, -1.0, -1.0]);
-        assert!((got[0] - 0.9 * v[1][0]).abs() < 1e-12 && got[1].abs() < 1e-12);
-        // The same with i_a < 0: the upper diode takes it at once, no error.
-        assert_eq!(plant.voltage(1, 0, &[-2.0, 1.0, 1.0]), v[1]);
-        // V1 -> V0: leg a falls; with i_a < 0 it stays high for t_d.
-        let got = plant.voltage(0, 1, &[-2.0, 1.0, 1.0]);
-        assert!((got[0] - 0.1 * v[1][0]).abs() < 1e-12);
-        // No transition, no error; an ideal inverter never errs.
-        assert_eq!(plant.voltage(2, 2, &[2.0, 2.0, -4.0]), v[2]);
-        assert_eq!(ideal.voltage(1, 0, &[2.0, -1.0, -1.0]), v[1]);
-        for bad in [-1e-9, 30e-6, f64::NAN] {
-            assert!(ideal.with_dead_time(bad).is_err());
-        }
     }
 
     #[test]

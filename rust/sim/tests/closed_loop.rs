@@ -13,8 +13,9 @@ const DIV: usize = 10;
 /// Owned output arrays for one drive.
 #[derive(Clone, Debug, PartialEq)]
 struct Log {
-    f: [Vec<f64>; 12],
+    f: [Vec<f64>; 15],
     state: Vec<u8>,
+    edges: Vec<u8>,
     evaluations: Vec<u32>,
     limited: Vec<bool>,
     fault: Vec<bool>,
@@ -26,6 +27,7 @@ impl Log {
             // A sentinel that no run writes, comparable with ==.
             f: std::array::from_fn(|_| vec![-7.25; k]),
             state: vec![99; k],
+            edges: vec![99; k],
             evaluations: vec![0; k],
             limited: vec![true; k],
             fault: vec![true; k],
@@ -33,7 +35,7 @@ impl Log {
     }
 
     fn trace(&mut self) -> Trace<'_> {
-        let [i_d, i_q, w_m, theta_e, i_a, i_b, i_c, t_e, i_d_ref, i_q_ref, u_alpha, u_beta] =
+        let [i_d, i_q, w_m, theta_e, i_a, i_b, i_c, t_e, i_d_ref, i_q_ref, u_alpha, u_beta, d_a, d_b, d_c] =
             &mut self.f;
         Trace {
             i_d,
@@ -49,6 +51,10 @@ impl Log {
             state: &mut self.state,
             u_alpha,
             u_beta,
+            d_a,
+            d_b,
+            d_c,
+            edges: &mut self.edges,
             evaluations: &mut self.evaluations,
             limited: &mut self.limited,
             fault: &mut self.fault,
