@@ -11,8 +11,8 @@
 //! [`simulate`]: crate::simulate
 
 use crate::closed_loop::{check, check_divider, run, Drive, DriveState, Finish, Inputs, Trace};
+use crate::control::Control;
 use crate::SimError;
-use pmsm_fcs_core::Controller;
 use std::sync::Mutex;
 
 /// Drives per lock-step group: enough independent RK4 chains to keep the floating-point
@@ -25,7 +25,7 @@ type Item<'t, 'a> = (usize, Vec<&'t mut Trace<'a>>, Vec<&'t mut DriveState>);
 /// A batch run in progress: checked inputs, the drives' states between periods, and the
 /// next period to simulate.
 pub struct BatchRun<'a> {
-    ctrl: &'a Controller,
+    ctrl: Control<'a>,
     speed_divider: usize,
     drives: &'a [Drive],
     inputs: &'a [Inputs<'a>],
@@ -42,12 +42,13 @@ impl<'a> BatchRun<'a> {
     /// # Errors
     /// The error of the lowest-numbered drive with a bad input, with its index.
     pub fn new(
-        ctrl: &'a Controller,
+        ctrl: impl Into<Control<'a>>,
         speed_divider: usize,
         drives: &'a [Drive],
         inputs: &'a [Inputs<'a>],
         traces: Vec<Trace<'a>>,
     ) -> Result<Self, (usize, SimError)> {
+        let ctrl = ctrl.into();
         let n = drives.len();
         for (name, len) in [("inputs", inputs.len()), ("traces", traces.len())] {
             if len != n {
@@ -73,7 +74,7 @@ impl<'a> BatchRun<'a> {
             drives,
             inputs,
             traces,
-            states: drives.iter().map(Drive::start).collect(),
+            states: drives.iter().map(|d| d.start_with(ctrl)).collect(),
             lengths,
             next: 0,
             failed: None,
@@ -197,7 +198,7 @@ impl<'a> BatchRun<'a> {
 /// is checked before any starts, so on such an error nothing was simulated. A drive that
 /// diverges stops the batch with [`SimError::Diverged`].
 pub fn simulate_batch<'a>(
-    ctrl: &'a Controller,
+    ctrl: impl Into<Control<'a>>,
     speed_divider: usize,
     drives: &'a [Drive],
     inputs: &'a [Inputs<'a>],

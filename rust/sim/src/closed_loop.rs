@@ -21,6 +21,7 @@
 //!    alpha-beta voltage and its leg edges; the decision becomes `u(k+1)` (one period of
 //!    computation delay, paper Section 3).
 
+use crate::control::{Command, Control};
 use crate::inverter::{Gates, Legs};
 use crate::plant::{py_mod, Lanes, Plant, PlantState};
 use crate::references::DAxis;
@@ -29,7 +30,7 @@ use crate::speed_loop::SpeedLoop;
 use crate::transforms::Rotation;
 use crate::SimError;
 use core::f64::consts::TAU;
-use pmsm_fcs_core::{Controller, Decision, Measurement, Outcome, MAX_HORIZON};
+use pmsm_fcs_core::{Measurement, ModulatedController, MAX_HORIZON};
 
 /// The per-period inputs of one drive, each of length K (the run's number of periods).
 #[derive(Clone, Copy, Debug)]
@@ -204,11 +205,15 @@ pub struct DriveState {
     pub sequence_len: u8,
     /// Decisions so far at which sphere decoding stopped at its node budget.
     pub budget_hits: u64,
+    /// The duty cycles of `u(k)` (an FCS state's legs: 0 or 1).
+    pub duty: [f64; 3],
+    /// The drive's own modulated controller, its integrators as at `t_k` (None for FCS).
+    pub modulated: Option<ModulatedController>,
 }
 
 impl Drive {
-    /// The drive at `t_0`: the initial angle wrapped into `[0, 2 pi)`, a held-speed plant
-    /// at its imposed speed, `u(0) = V0`.
+    /// The drive at `t_0` under an FCS controller: the initial angle wrapped into `[0, 2
+    /// pi)`, a held-speed plant at its imposed speed, `u(0) = V0`.
     pub fn start(&self) -> DriveState {
         let mut x = self.x0;
         x.theta_e = py_mod(x.theta_e, TAU);
@@ -226,6 +231,24 @@ impl Drive {
             sequence: [0; MAX_HORIZON],
             sequence_len: 0,
             budget_hits: 0,
+            duty: [0.0; 3],
+            modulated: None,
+        }
+    }
+
+    /// The drive at `t_0` under `ctrl`: as [`Drive::start`], and for a modulated
+    /// controller its own copy of it with `u(0)` the duty cycles of zero voltage.
+    pub fn start_with<'a>(&self, ctrl: impl Into<Control<'a>>) -> DriveState {
+        let ctrl = ctrl.into();
+        let u = ctrl.initial();
+        DriveState {
+            applied: u.state,
+            duty: u.duty,
+            modulated: match ctrl {
+                Control::Modulated(c) => Some(*c),
+                Control::Fcs(_) => None,
+            },
+            ..self.start()
         }
     }
 }
@@ -252,8 +275,8 @@ impl From<DriveState> for Finish {
 /// [`SimError`] for inputs of the wrong length, non-finite inputs or initial state, or a
 /// zero `speed_divider`, all found before the first period; [`SimError::Diverged`] when
 /// the plant state becomes non-finite (the trace then holds the periods before it).
-pub fn simulate(
-    ctrl: &Controller,
+pub fn simulate<'a>(
+    ctrl: impl Into<Control<'a>>,
     speed_divider: usize,
     drive: Drive,
     inputs: &Inputs<'_>,
@@ -261,7 +284,8 @@ pub fn simulate(
 ) -> Result<Finish, SimError> {
     check_divider(speed_divider)?;
     let n = check(&drive, inputs, trace)?;
-    let mut state = drive.start();
+    let ctrl = ctrl.into();
+    let mut state = drive.start_with(ctrl);
     run::<1>(
         ctrl,
         speed_divider,
@@ -315,7 +339,7 @@ fn non_finite(x: &PlantState) -> Option<(&'static str, f64)> {
 /// `(lane, SimError::Diverged)` for the first lane whose plant state becomes non-finite
 /// (the run cannot go on; the states are then not meant to be resumed).
 pub(crate) fn run<const L: usize>(
-    ctrl: &Controller,
+    ctrl: Control<'_>,
     speed_divider: usize,
     plants: [Plant; L],
     states: [&mut DriveState; L],
@@ -326,17 +350,23 @@ pub(crate) fn run<const L: usize>(
     let plants = Lanes::new(plants);
     let mut loops = core::array::from_fn::<_, L, _>(|l| states[l].speed_loop);
     let mut x = core::array::from_fn::<_, L, _>(|l| states[l].x);
-    let mut applied = core::array::from_fn::<_, L, _>(|l| states[l].applied);
+    let mut applied = core::array::from_fn::<_, L, _>(|l| Command {
+        state: states[l].applied,
+        duty: states[l].duty,
+        ..ctrl.initial()
+    });
+    let mut modulated = core::array::from_fn::<_, L, _>(|l| states[l].modulated);
     let mut legs = core::array::from_fn::<_, L, _>(|l| states[l].legs);
     let mut i_d_ref = core::array::from_fn::<_, L, _>(|l| states[l].i_d_ref);
     let mut i_q_ref = core::array::from_fn::<_, L, _>(|l| states[l].i_q_ref);
     let d_axis = core::array::from_fn::<_, L, _>(|l| states[l].d_axis);
     let ctrl_motor = *ctrl.motor();
     let p_ctrl = ctrl_motor.p as f64;
-    let mut sequence = core::array::from_fn::<_, L, _>(|l| states[l].sequence);
-    let mut sequence_len = core::array::from_fn::<_, L, _>(|l| states[l].sequence_len);
+    let mut sequence =
+        core::array::from_fn::<_, L, _>(|l| (states[l].sequence, states[l].sequence_len));
     let mut budget_hits = core::array::from_fn::<_, L, _>(|l| states[l].budget_hits);
-    let mut next = [0u8; L];
+    let mut next = [ctrl.initial(); L];
+    let ts = ctrl.ts();
     let mut t_l = [0.0; L];
     let mut u = [[0.0; 2]; L];
     let mut gates = [Gates::state(0); L];
@@ -359,34 +389,24 @@ pub(crate) fn run<const L: usize>(
                     .unwrap_or(i_q_ref[l]);
                 i_d_ref[l] = d_axis[l].i_d_ref(&ctrl_motor, i_q_ref[l]);
             }
-            // 3. Decide with u(k) and the previous decision's sequence (the other
-            // strategies ignore it: `decide_with` is `decide` for them). `applied` and the
-            // sequence are always valid states, so it cannot fail (the fallback is a fault
-            // decision keeping the state).
-            let o = ctrl
-                .decide_with(
-                    &Measurement {
-                        i_d: m_id,
-                        i_q: m_iq,
-                        theta_e: m_th,
-                        w_e: p_ctrl * m_wm,
-                        i_d_ref: i_d_ref[l],
-                        i_q_ref: i_q_ref[l],
-                        applied: applied[l],
-                    },
-                    &sequence[l][..sequence_len[l] as usize],
-                )
-                .unwrap_or(Outcome::of(Decision {
-                    state: applied[l],
-                    cost: f64::INFINITY,
-                    evaluations: [0; MAX_HORIZON],
-                    horizon: 0,
-                    limited: false,
-                    fault: true,
-                }));
-            let d = o.decision;
-            (sequence[l], sequence_len[l]) = (o.sequence, o.sequence_len);
-            budget_hits[l] += u64::from(o.budget_hit);
+            // 3. Decide with u(k) (and, for sphere decoding, the previous decision's
+            // sequence as the warm start).
+            let m = Measurement {
+                i_d: m_id,
+                i_q: m_iq,
+                theta_e: m_th,
+                w_e: p_ctrl * m_wm,
+                i_d_ref: i_d_ref[l],
+                i_q_ref: i_q_ref[l],
+                applied: applied[l].state,
+            };
+            let d = ctrl.decide(
+                &m,
+                &applied[l],
+                &mut sequence[l],
+                &mut budget_hits[l],
+                &mut modulated[l],
+            );
             // 4. Log the true state at t_k.
             let xl = &x[l];
             tr.i_d[k] = xl.i_d;
@@ -397,14 +417,14 @@ pub(crate) fn run<const L: usize>(
             tr.t_e[k] = plants.plant(l).torque(xl);
             tr.i_d_ref[k] = i_d_ref[l];
             tr.i_q_ref[k] = i_q_ref[l];
-            tr.state[k] = applied[l];
-            gates[l] = Gates::state(applied[l]);
-            [tr.d_a[k], tr.d_b[k], tr.d_c[k]] = gates[l].start.map(|g| f64::from(u8::from(g)));
+            tr.state[k] = applied[l].state;
+            gates[l] = ctrl.gates(&applied[l], ts);
+            [tr.d_a[k], tr.d_b[k], tr.d_c[k]] = applied[l].duty;
             single[l] = plants.plant(l).single_state(&legs[l], &gates[l], &phases);
-            tr.evaluations[k] = d.evaluations.iter().sum();
+            tr.evaluations[k] = d.evaluations;
             tr.limited[k] = d.limited;
             tr.fault[k] = d.fault;
-            next[l] = d.state;
+            next[l] = d;
             t_l[l] = inp.t_load[k];
         }
         // 5. Integrate over the period with u(k)'s gates; the decision becomes u(k+1).
@@ -441,7 +461,7 @@ pub(crate) fn run<const L: usize>(
                     quantity,
                     value,
                     from: before[l],
-                    applied: applied[l],
+                    applied: applied[l].state,
                     t_load: t_l[l],
                     w_ref: inputs[l].w_ref[k],
                     i_q_ref: i_q_ref[l],
@@ -457,13 +477,15 @@ pub(crate) fn run<const L: usize>(
         *s = DriveState {
             x: x[l],
             speed_loop: loops[l],
-            applied: applied[l],
+            applied: applied[l].state,
+            duty: applied[l].duty,
+            modulated: modulated[l],
             legs: legs[l],
             i_d_ref: i_d_ref[l],
             i_q_ref: i_q_ref[l],
             d_axis: d_axis[l],
-            sequence: sequence[l],
-            sequence_len: sequence_len[l],
+            sequence: sequence[l].0,
+            sequence_len: sequence[l].1,
             budget_hits: budget_hits[l],
         };
     }

@@ -42,6 +42,11 @@ impl Gates {
         }
     }
 
+    /// The switching state of the levels at the period's start.
+    pub fn start_state(&self) -> u8 {
+        index(self.start)
+    }
+
     /// One pulse per leg: leg x's gate is high on `[on_x, off_x)` of the period (as
     /// `pmsm_fcs_core::modulator::edges` gives them for centre-aligned PWM) and low
     /// elsewhere; `on <= 0` starts the period high, `off >= ts` ends it high, `on >= off`

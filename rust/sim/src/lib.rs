@@ -18,6 +18,7 @@
 
 mod batch;
 mod closed_loop;
+mod control;
 mod expm;
 mod fine;
 mod held;
@@ -32,6 +33,7 @@ pub mod transforms;
 
 pub use batch::{simulate_batch, BatchRun, LANES};
 pub use closed_loop::{check, simulate, Drive, DriveState, Finish, Inputs, Trace};
+pub use control::Control;
 pub use fine::{centred, replay, Logged};
 pub use inverter::{Gates, Legs, Period, MAX_TOGGLES};
 pub use plant::{py_mod, torque, voltages_ab, Plant, PlantState, DEFAULT_SUBSTEPS, MAX_SUBSTEPS};
