@@ -6,6 +6,7 @@ mod batch;
 mod controller;
 mod errors;
 mod fine;
+mod modulated;
 mod params;
 mod plant;
 mod signals;
@@ -29,5 +30,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sim::register(m)?;
     timing::register(m)?;
     simd::register(m)?;
+    modulated::register(m)?;
     Ok(())
 }
