@@ -9,9 +9,10 @@ logged state with its logged duty cycles and load, the pieces between the leg ed
 at held speed, RK4 at free speed) at ``points`` equally spaced instants a period, and
 :func:`~pmsm_fcs.analysis.distortion.thd` reads that series (``fs = points / ts``): the
 Riemann sum of ``i^2`` over ``points`` instants is exact for every harmonic of the
-period below ``points``, so ``td`` converges fast in ``points`` (measured in
-tests/test_metrics_continuous.py: ``DEFAULT_POINTS`` and twice as many differ by far less
-than 0.5 %).
+period below ``points``. Measured (FOC + SVPWM at 1000 rpm, 5 N m, carriers 4 to 33 kHz;
+FCS single step): 32 points give TD up to 0.4 % low for SVPWM, 64 points are within 0.03 %
+of 256 (tests/test_metrics_continuous.py checks 64 against 128 and against an independent
+oversampled current).
 """
 
 from __future__ import annotations
@@ -30,8 +31,8 @@ from .checks import positive_int
 from .distortion import thd
 from .metrics import switching_frequency
 
-#: Instants per period of the replayed current (see the module docstring).
-DEFAULT_POINTS = 32
+#: Instants per period of the replayed current (measured: see the module docstring).
+DEFAULT_POINTS = 64
 #: The strategies whose duty cycles are not their switching states'.
 _LEGS = np.array(STATES, dtype=float)
 
@@ -77,6 +78,21 @@ def fine_currents(r: Any, t0: float, t1: float, points: int = DEFAULT_POINTS) ->
         before,
     ).reshape(-1, 2)
     return np.array(ab_to_abc(ab[:, 0], ab[:, 1]))
+
+
+def fundamental_hz(r: Any) -> float:
+    """The fundamental of a window [Hz]: ``p |mean w_m| / 2 pi``."""
+    return float(r.metadata["motor"]["p"]) * abs(float(np.mean(r.w_m))) / (2.0 * math.pi)
+
+
+def continuous_thd(
+    r: Any, t0: float, t1: float, points: int = DEFAULT_POINTS, n_harmonics: int = 50
+) -> dict[str, Any]:
+    """:func:`~pmsm_fcs.analysis.distortion.thd` of each phase's current between the
+    samples (:func:`fine_currents`) over ``t0 <= t_k < t1``, by phase name."""
+    f1 = fundamental_hz(r.window(t0, t1))
+    fine = fine_currents(r, t0, t1, points)
+    return {ph: thd(fine[i], points / r.ts, f1, n_harmonics) for i, ph in enumerate("abc")}
 
 
 def run_metrics(
@@ -126,4 +142,4 @@ def run_metrics(
     }
 
 
-__all__ = ["DEFAULT_POINTS", "fine_currents", "run_metrics"]
+__all__ = ["DEFAULT_POINTS", "continuous_thd", "fine_currents", "fundamental_hz", "run_metrics"]

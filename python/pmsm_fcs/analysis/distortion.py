@@ -98,21 +98,26 @@ def _geometric_sum(omega: np.ndarray, n: int) -> np.ndarray:
     return np.exp(1j * half * (n - 1)) * ratio
 
 
-def _harmonic_fit(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, np.ndarray]:
+def _harmonic_fit(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, float]:
     """Least-squares fit of DC and harmonics 1..h_max; ``step = 2 pi f1 / fs``.
 
     Returns the coefficients ``[c0, a_1, b_1, ..., a_H, b_H]`` of
-    ``c0 + sum a_h cos(h step k) + b_h sin(h step k)`` and the residual.
+    ``c0 + sum a_h cos(h step k) + b_h sin(h step k)`` and the mean square of the residual,
+    ``(|w|^2 - c . A^T w) / n`` (the normal equations' Pythagoras, on ``w`` less its mean
+    so that a large DC cancels nothing), which needs no second pass to rebuild the fit.
     """
     n = w.shape[0]
+    mean = float(w.mean())
+    wc = w - mean
     z = np.exp(1j * step * np.arange(n))
     # A^T w: the DTFT of the window at each harmonic, powers of z by recurrence.
     rhs = np.empty(2 * h_max + 1)
-    rhs[0] = w.sum()
+    rhs[0] = wc.sum()
     zh = z.copy()
+    # einsum, not BLAS: a threaded BLAS on a loaded machine took 20 times as long.
     for h in range(1, h_max + 1):
-        proj = np.dot(zh, w)
-        rhs[2 * h - 1], rhs[2 * h] = proj.real, proj.imag
+        rhs[2 * h - 1] = np.einsum("i,i->", zh.real, wc)
+        rhs[2 * h] = np.einsum("i,i->", zh.imag, wc)
         zh *= z
     # A^T A from product-to-sum identities and closed-form geometric sums.
     om = step * np.arange(1, h_max + 1)
@@ -128,12 +133,9 @@ def _harmonic_fit(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, n
     gram[1::2, 2::2] = 0.5 * (s_plus - s_minus).imag  # cos a sin b
     gram[2::2, 1::2] = gram[1::2, 2::2].T
     coef = np.linalg.solve(gram, rhs)
-    fit = np.full(n, coef[0])
-    zh = z.copy()
-    for h in range(1, h_max + 1):
-        fit += coef[2 * h - 1] * zh.real + coef[2 * h] * zh.imag
-        zh *= z
-    return coef, w - fit
+    resid2 = max(float(np.einsum("i,i->", wc, wc)) - float(coef @ rhs), 0.0) / n
+    coef[0] += mean
+    return coef, resid2
 
 
 def _thd_window(
@@ -146,7 +148,7 @@ def _thd_window(
     min_fundamental: float,
 ) -> ThdResult:
     h_max = min(n_harmonics, math.ceil(fs / (2.0 * f1)) - 1)  # strictly below Nyquist
-    coef, resid = _harmonic_fit(w, 2.0 * math.pi * f1 / fs, h_max)
+    coef, resid2 = _harmonic_fit(w, 2.0 * math.pi * f1 / fs, h_max)
     amps = np.hypot(coef[1::2], coef[2::2])
     i1 = float(amps[0])
     harm2 = float(np.sum(amps[1:] ** 2))
@@ -163,7 +165,7 @@ def _thd_window(
         thd50 = td = math.nan
     else:
         thd50 = 100.0 * math.sqrt(harm2) / i1
-        td = 100.0 * math.sqrt(harm2 + 2.0 * float(np.mean(resid**2))) / i1
+        td = 100.0 * math.sqrt(harm2 + 2.0 * resid2) / i1
     return ThdResult(
         thd50=thd50,
         td=td,

@@ -22,6 +22,7 @@ import numpy as np
 
 from .. import simulation as sim
 from ..analysis import metrics
+from ..analysis.continuous import continuous_thd
 from .scenarios import SPEED_BAND_RPM, TORQUE_BAND_FRACTION, Scenario
 
 #: Disjoint sub-windows over which the THD's scatter is reported.
@@ -66,12 +67,15 @@ def window_metrics(
     fs = 1.0 / r.ts
     f1 = pole_pairs * abs(float(np.mean(r.w_m))) / (2.0 * math.pi)
     thd = {ph: metrics.thd(getattr(r, "i_" + ph), fs, f1) for ph in PHASES}
+    cont = continuous_thd(r, float(r.t[0]), float(r.t[-1]) + 0.5 * r.ts)
     sub = {ph: spread(getattr(r, "i_" + ph), fs, f1) for ph in PHASES} if spreads else None
     speed = metrics.ripple(sim.rad_s_to_rpm(r.w_m), reference=sim.rad_s_to_rpm(r.w_ref))
     torque = metrics.ripple(r.T_e, reference=load)
     return {
         "thd50": {ph: num(thd[ph].thd50) for ph in PHASES},
         "td": {ph: num(thd[ph].td) for ph in PHASES},
+        "thd50_continuous": {ph: num(cont[ph].thd50) for ph in PHASES},
+        "td_continuous": {ph: num(cont[ph].td) for ph in PHASES},
         "f_sw_hz": num(metrics.switching_frequency(r.state, r.ts)),
         "speed_ripple_pp_rpm": num(speed["pp"]),
         "torque_ripple_std_nm": num(torque["std"]),
@@ -111,6 +115,8 @@ def event_metrics(r: sim.Results, t_step: float, before: float, after: float,
     return {
         "thd50": None,
         "td": None,
+        "thd50_continuous": None,
+        "td_continuous": None,
         "f_sw_hz": num(metrics.switching_frequency(r.state, r.ts)),
         "speed_ripple_pp_rpm": None,
         "torque_ripple_std_nm": None,

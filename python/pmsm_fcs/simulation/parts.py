@@ -123,79 +123,6 @@ def motor_from_dict(name: str, data: Any) -> Any:
 
 
 @dataclass(frozen=True)
-class ControllerSpec:
-    """The current controller of a simulation: :class:`pmsm_fcs.Controller` arguments.
-
-    Every field but ``controller_motor`` is a keyword of :class:`pmsm_fcs.Controller`,
-    forwarded as is when given and left to the Controller's own default when ``None``; after
-    construction each field holds the value the built controller reports (so ``horizon``
-    is the strategy's default horizon when none was given). The controller is built once,
-    here (that is the validation), and shared: it is immutable.
-
-    **To add a controller option**, add a field here named like the Controller keyword, with
-    default ``None``: :class:`~pmsm_fcs.simulation.SimConfig` then accepts it as a flat
-    keyword, stores it in ``to_dict()``, shares it across a batch (``SHARED``) and hands it
-    to the Controller; the Rust closed loop uses the built Controller and needs no change.
-
-    Parameters
-    ----------
-    controller_motor : MotorParams
-        The controller's (and the speed loop's) model of the motor.
-    ts, strategy, horizon, im_cost, lambda_sw, angle_offset, cost, node_budget
-        As :class:`pmsm_fcs.Controller` takes them; ``ts`` is the control period [s].
-    """
-
-    controller_motor: Any = field(metadata=MOTOR_FIELD)
-    ts: Optional[float] = None
-    strategy: Optional[str] = None
-    horizon: Optional[int] = None
-    im_cost: Optional[str] = None
-    lambda_sw: Optional[float] = None
-    angle_offset: Optional[float] = None
-    cost: Optional[str] = None
-    node_budget: Optional[int] = None
-    #: The keywords given (not None), so that :meth:`replace` re-resolves the others.
-    given: tuple[str, ...] = field(default=(), init=False, repr=False, compare=False)
-    _controller: Any = field(default=None, init=False, repr=False, compare=False)
-
-    def __post_init__(self) -> None:
-        check_motor("controller_motor", self.controller_motor)
-        given = {n: getattr(self, n) for n in self.options() if getattr(self, n) is not None}
-        if "ts" in given:
-            check_positive("ts", given["ts"])
-        ctrl = _core.Controller(self.controller_motor, **given)
-        for name in self.options():
-            object.__setattr__(self, name, getattr(ctrl, name, given.get(name)))
-        object.__setattr__(self, "given", tuple(given))
-        object.__setattr__(self, "_controller", ctrl)
-
-    @classmethod
-    def options(cls) -> tuple[str, ...]:
-        """The Controller keywords this part forwards (its fields but the motor)."""
-        return tuple(f.name for f in fields(cls) if f.init and f.name != "controller_motor")
-
-    def controller(self) -> Any:
-        """The :class:`pmsm_fcs.Controller` (built once, shared: it holds no state)."""
-        return self._controller
-
-    def replace(self, **changes: Any) -> ControllerSpec:
-        """A copy with some keywords changed; the ones never given are resolved afresh
-        (``strategy="single"`` on a default-horizon IM spec gives horizon 1)."""
-        kept = {n: getattr(self, n) for n in self.given}
-        return ControllerSpec(**{"controller_motor": self.controller_motor, **kept, **changes})
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = dict(self.__dict__)
-        del state["_controller"]  # rebuilt on unpickling: a Controller does not pickle
-        return state
-
-    def __setstate__(self, state: dict[str, Any]) -> None:
-        self.__dict__.update(state)
-        kw = {n: state[n] for n in self.options()}
-        object.__setattr__(self, "_controller", _core.Controller(self.controller_motor, **kw))
-
-
-@dataclass(frozen=True)
 class SpeedLoopConfig:
     """The speed loop of a drive (spec §6; tuning in the module docstring).
 
@@ -427,6 +354,9 @@ class Profiles:
                 check_profile(getattr(self, f.name), f.name)
         check_positive("t_end", self.t_end)
 
+
+# The controller part lives in its own module; it is a part like the others.
+from .current import ControllerSpec  # noqa: E402
 
 __all__ = [
     "DEFAULT_ALPHA",

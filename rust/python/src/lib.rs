@@ -4,6 +4,7 @@
 mod args;
 mod batch;
 mod controller;
+mod current;
 mod errors;
 mod fine;
 mod modulated;
@@ -11,6 +12,7 @@ mod params;
 mod plant;
 mod signals;
 mod sim;
+mod sim_outputs;
 mod simd;
 mod speed;
 mod timing;
