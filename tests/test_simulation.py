@@ -338,8 +338,14 @@ def test_defaults_are_the_simulators_and_the_controllers():
     # The controller options take the Controller's own defaults (one place: the binding).
     ctrl = _core.Controller(MOTOR)
     for name in sim.ControllerSpec.options():
-        assert getattr(cfg, name) == getattr(ctrl, name), name
+        assert getattr(cfg, name) == getattr(ctrl, name, None), name
     assert cfg.horizon == 2 and cfg.replace(strategy="single").horizon == 1
+    # A modulated strategy takes the ModulatedController's defaults, the FCS options None.
+    foc = sim.SimConfig(MOTOR, strategy="foc")
+    mod = _core.ModulatedController(MOTOR)
+    for name in ("ts", "modulator", "current_bandwidth", "voltage_limit"):
+        assert getattr(foc, name) == getattr(mod, name), name
+    assert foc.horizon is None and foc.lambda_sw is None
 
 
 def test_the_controller_part_forwards_every_controller_keyword():
@@ -350,6 +356,9 @@ def test_the_controller_part_forwards_every_controller_keyword():
     from pmsm_fcs import _core
 
     keywords = list(inspect.signature(_core.Controller).parameters)[1:]  # after the motor
+    # And the modulated controller's, but its explicit gains (SimConfig tunes by bandwidth).
+    modulated = list(inspect.signature(_core.ModulatedController).parameters)[1:]
+    keywords += [k for k in modulated if k not in keywords and k not in ("kp", "ki")]
     assert sorted(sim.ControllerSpec.options()) == sorted(keywords)
     # Built once and shared, not rebuilt to validate or to read the horizon.
     cfg = sim.SimConfig(MOTOR, strategy="bnb")
@@ -388,3 +397,24 @@ def test_configs_pickle_and_run_the_same():
     np.testing.assert_array_equal(
         sim.run(pickle.loads(pickle.dumps(cfg))).state, sim.run(cfg).state
     )
+
+
+# --- modulated controllers in the closed loop (spec, "The edges plant") -------------------
+
+
+def test_a_modulated_strategy_is_configured_like_the_fcs_ones():
+    cfg = sim.SimConfig(MOTOR, strategy="deadbeat", modulator="spwm", ts=1e-4, t_end=0.01)
+    assert cfg.current_loop.modulated and cfg.modulator == "spwm" and cfg.horizon is None
+    assert isinstance(cfg.controller(), pf.ModulatedController)
+    back = sim.SimConfig.from_dict(cfg.to_dict())
+    assert back == cfg and back.voltage_limit == "hexagon"
+    r = sim.run(cfg)
+    # Two edges a period per leg unless a leg is clamped: every period has some.
+    assert r.duty.shape == (len(r), 3) and (r.edges[1:] > 0).all()
+    assert not sim.SimConfig(MOTOR, strategy="im").current_loop.modulated
+    with pytest.raises(pf.ParameterError, match="horizon = 2 is not allowed with strategy"):
+        sim.SimConfig(MOTOR, strategy="foc", horizon=2)
+    with pytest.raises(pf.ParameterError, match="modulator = 'svpwm' is not allowed"):
+        sim.SimConfig(MOTOR, strategy="im", modulator="svpwm")
+    with pytest.raises(pf.ParameterError, match="modulator"):
+        sim.SimConfig(MOTOR, strategy="foc", modulator="sine")

@@ -50,6 +50,7 @@ __all__ = [
     "_null_decide",
     "_time_decisions",
     "default_i_q_limit",
+    "fine_currents",
     "mtpa_i_d",
     "set_simd_level",
     "simd_level",
@@ -298,7 +299,7 @@ class Plant:
 
 # The closed loop of rust/sim (pmsm_fcs.simulation.run_batch calls it with the parts).
 def simulate_closed_loop(
-    controller: Controller,
+    controller: Controller | ModulatedController,
     plants: Sequence[Any],
     speed_loops: Sequence[Any],
     sensors: Sequence[Any],
@@ -312,6 +313,20 @@ def simulate_closed_loop(
 ) -> dict[str, np.ndarray]: ...
 def default_i_q_limit(motor: MotorParams, ts: float) -> float: ...
 def mtpa_i_d(motor: MotorParams, i_q: float) -> float: ...
+def fine_currents(
+    plant: Any,
+    ts: float,
+    i_d: _F64,
+    i_q: _F64,
+    w_m: _F64,
+    theta_e: _F64,
+    t_load: _F64,
+    d_a: _F64,
+    d_b: _F64,
+    d_c: _F64,
+    points: int,
+    before: Optional[tuple[float, float, float, float, float, float, float, float]] = None,
+) -> np.ndarray: ...
 
 # Benchmark helpers (pmsm_fcs.bench): private, but exported by the module.
 def _time_decisions(

@@ -77,6 +77,13 @@ event of one ensemble of simulated runs, with the keys
   `i_q_rms_error_a`, `evaluations_mean`, `limited_fraction`; for load events also
   `speed_band_rpm`, `speed_settled`, `t_c_torque_s` (recovery of the torque command
   `1.5 p psi_f iq*` into a band of `torque_band_fraction` of the step) and `load_before_nm`;
+- which current each distortion figure reads (spec, "Distortion of the real current"):
+  `thd50`, `td` (and `thd50_spread`, `td_spread`, `thd_valid`, `fundamental_a`) are those
+  of the samples at the period starts `t_k`, the figures reported since version 0.1
+  (`Results.metrics` calls them `thd50_sampled`, `td_sampled`); `thd50_continuous` and
+  `td_continuous`, each `{a, b, c}` in percent (`null` for load events), are those of the
+  plant's current between the samples (the run replayed at 64 points a period), the ones
+  to compare an FCS drive with a modulated one by;
 - `n` (members in the ensemble) and `stats`: for every number of `metrics` (same nesting;
   for `thd50` and `td` also `mean_abc`, the mean of the phases formed per member) its
   `mean`, `std` (ddof = 1, `null` for one member), `ci95` (`[lo, hi]`, the 95 % Student

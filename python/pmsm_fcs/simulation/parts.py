@@ -224,11 +224,10 @@ class PlantConfig:
         Initial plant state [rad/s, A, A, rad].
     dead_time : float
         Inverter dead time [s] per leg transition, ``0 <= dead_time < ts`` (default 0: an
-        ideal inverter). A leg that switches with its current flowing against the
-        transition keeps its old pole voltage for ``dead_time``: the period-average error
-        ``-vdc dead_time / ts`` for a rising leg with ``i_x > 0``, ``+vdc dead_time / ts`` for a
-        falling leg with ``i_x < 0`` (docs/conventions.md, "Dead time"). The controller
-        does not know it.
+        ideal inverter). A gate edge against the leg's current (rising with ``i_x > 0``,
+        falling with ``i_x < 0``) completes ``dead_time`` late, the others at once; the
+        plant integrates the pieces between the edges (docs/conventions.md, "Dead time";
+        spec, "The edges plant"). The controller does not know it.
     """
 
     motor: Any = field(metadata=MOTOR_FIELD)

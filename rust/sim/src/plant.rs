@@ -8,8 +8,9 @@
 //! Lq di_q/dt = u_q - Rs i_q - w_e Ld i_d - w_e psi_f
 //! J  dw_m/dt = T_e - B w_m - T_L,   T_e = 1.5 p (psi_f i_q + (Ld - Lq) i_d i_q)
 //! ```
-//! The inverter holds the alpha-beta voltage of the applied state over the period, so in dq
-//! the voltage rotates at `-w_e` inside it; the load torque is held over the period.
+//! The inverter holds the alpha-beta voltage of the applied state over the period (or over
+//! each piece between the leg edges of a period, `inverter.rs`), so in dq the voltage
+//! rotates at `-w_e` inside it; the load torque is held over the period.
 //!
 //! Two integrators (this file defines their arithmetic; the Python tests check them
 //! against `scipy.integrate.solve_ivp` and the energy balance, and the plain-Python oracle
