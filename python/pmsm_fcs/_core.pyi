@@ -20,6 +20,12 @@ DEFAULT_IM_COST: str
 DEFAULT_NODE_BUDGET: int
 __all__ = [
     "CurrentEnvs",
+    "MODULATED_STRATEGIES",
+    "MODULATORS",
+    "VOLTAGE_LIMITS",
+    "ModulatedController",
+    "ModulatedStep",
+    "modulate",
     "COSTS",
     "DEFAULT_COST",
     "DEFAULT_IM_COST",
@@ -45,6 +51,7 @@ __all__ = [
     "_null_decide",
     "_time_decisions",
     "default_i_q_limit",
+    "fine_currents",
     "mtpa_i_d",
     "set_simd_level",
     "simd_level",
@@ -293,7 +300,7 @@ class Plant:
 
 # The closed loop of rust/sim (pmsm_fcs.simulation.run_batch calls it with the parts).
 def simulate_closed_loop(
-    controller: Controller,
+    controller: Controller | ModulatedController,
     plants: Sequence[Any],
     speed_loops: Sequence[Any],
     sensors: Sequence[Any],
@@ -307,6 +314,20 @@ def simulate_closed_loop(
 ) -> dict[str, np.ndarray]: ...
 def default_i_q_limit(motor: MotorParams, ts: float) -> float: ...
 def mtpa_i_d(motor: MotorParams, i_q: float) -> float: ...
+def fine_currents(
+    plant: Any,
+    ts: float,
+    i_d: _F64,
+    i_q: _F64,
+    w_m: _F64,
+    theta_e: _F64,
+    t_load: _F64,
+    d_a: _F64,
+    d_b: _F64,
+    d_c: _F64,
+    points: int,
+    before: Optional[tuple[float, float, float, float, float, float, float, float]] = None,
+) -> np.ndarray: ...
 
 # Benchmark helpers (pmsm_fcs.bench): private, but exported by the module.
 def _time_decisions(
@@ -361,3 +382,62 @@ class CurrentEnvs:
         self, seeds: Optional[Sequence[int]] = None, mask: Optional[Sequence[bool]] = None
     ) -> tuple[npt.NDArray[Any], ...]: ...
     def step(self, actions: npt.NDArray[np.integer[Any]]) -> tuple[npt.NDArray[Any], ...]: ...
+# Modulated current control (spec "Modulated current controllers", "Modulators").
+MODULATED_STRATEGIES: tuple[str, ...]
+MODULATORS: tuple[str, ...]
+VOLTAGE_LIMITS: tuple[str, ...]
+
+@final
+class ModulatedStep:
+    @property
+    def duty(self) -> tuple[float, float, float]: ...
+    @property
+    def u_dq(self) -> tuple[float, float]: ...
+    @property
+    def u_ab(self) -> tuple[float, float]: ...
+    @property
+    def limited(self) -> bool: ...
+
+@final
+class ModulatedController:
+    def __new__(
+        cls,
+        motor: Any,
+        ts: float = 30e-6,
+        strategy: str = "foc",
+        modulator: str = "svpwm",
+        current_bandwidth: Optional[float] = None,
+        kp: Optional[float] = None,
+        ki: Optional[float] = None,
+        voltage_limit: str = "hexagon",
+    ) -> ModulatedController: ...
+    def step(
+        self,
+        i_d: float,
+        i_q: float,
+        theta_e: float,
+        w_e: float,
+        i_d_ref: float,
+        i_q_ref: float,
+    ) -> ModulatedStep: ...
+    def reset(self) -> None: ...
+    @property
+    def motor(self) -> MotorParams: ...
+    @property
+    def ts(self) -> float: ...
+    @property
+    def strategy(self) -> str: ...
+    @property
+    def modulator(self) -> str: ...
+    @property
+    def voltage_limit(self) -> str: ...
+    @property
+    def current_bandwidth(self) -> float: ...
+    @property
+    def gains(self) -> tuple[float, float]: ...
+    @property
+    def integral(self) -> tuple[float, float]: ...
+
+def modulate(
+    u_alpha: float, u_beta: float, vdc: float, modulator: str = "svpwm"
+) -> tuple[float, float, float]: ...
