@@ -155,8 +155,6 @@ def test_bad_options_and_actions_get_the_projects_errors():
         gym.make(ID, ts=-1.0)
     with pytest.raises(pf.ParameterError, match="action = 'pwm'"):
         gym.make(ID, action="pwm")
-    with pytest.raises(NotImplementedError, match="action = 'duty'"):
-        gym.make(ID, action="duty")
     with pytest.raises(pf.ParameterError, match="max_steps = 0"):
         gym.make(ID, max_steps=0)
     with pytest.raises(pf.ParameterError, match="i_q_ref = nan"):

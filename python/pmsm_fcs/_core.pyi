@@ -375,13 +375,17 @@ class CurrentEnvs:
         lambda_sw: float,
         current_limit: float,
         num_envs: int,
+        action: str = "switching",
     ) -> CurrentEnvs: ...
     @property
     def num_envs(self) -> int: ...
     def reset(
         self, seeds: Optional[Sequence[int]] = None, mask: Optional[Sequence[bool]] = None
     ) -> tuple[npt.NDArray[Any], ...]: ...
-    def step(self, actions: npt.NDArray[np.integer[Any]]) -> tuple[npt.NDArray[Any], ...]: ...
+    def step(
+        self, actions: Union[npt.NDArray[np.integer[Any]], npt.NDArray[np.float64]]
+    ) -> tuple[npt.NDArray[Any], ...]: ...
+
 # Modulated current control (spec "Modulated current controllers", "Modulators").
 MODULATED_STRATEGIES: tuple[str, ...]
 MODULATORS: tuple[str, ...]

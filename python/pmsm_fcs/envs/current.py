@@ -13,7 +13,7 @@ import numpy as np
 
 from ..errors import ParameterError
 from ..switching import _index
-from .options import FIELDS, EnvOptions, drive_seeds, gym
+from .options import FIELDS, EnvOptions, drive_seeds, duty_array, gym
 
 
 class CurrentControlEnv(gym.Env):  # type: ignore[misc]
@@ -22,7 +22,8 @@ class CurrentControlEnv(gym.Env):  # type: ignore[misc]
     Keyword options (all optional): ``motor`` (:class:`pmsm_fcs.MotorParams`, default the
     paper's), ``ts`` [s], ``w_m`` (mechanical rad/s, default 1000 rpm), ``i_d_ref``,
     ``i_q_ref`` [A] (None: drawn per episode, uniform within the speed loop's default
-    limit), ``max_steps`` (truncation, default 1000), ``action`` (``"switching"``),
+    limit), ``max_steps`` (truncation, default 1000), ``action`` (``"switching"``, the
+    default, or ``"duty"``: three leg duty cycles in [0, 1], centre-aligned PWM),
     ``random_start``, ``cost`` and ``lambda_sw`` (the stage cost the reward is minus of),
     ``current_limit`` [A] (termination, default ``2 i_max``).
 
@@ -32,6 +33,12 @@ class CurrentControlEnv(gym.Env):  # type: ignore[misc]
     minus the stage cost (spec §4) of the current at k+1, plus ``lambda_sw`` times the leg
     transitions from ``u(k)`` to the action. A step after the episode's end starts the
     next episode (the vector environment's autoreset) and returns a reward of 0.
+
+    With ``action="duty"`` the period runs the centre-aligned gates of ``u(k)``'s duties on
+    the same plant, integrated piece by piece between the leg edges; the switching term is
+    ``lambda_sw`` times the leg edges of that period, halved (a pulse has two edges).
+    ``obs["applied_duty"]`` is ``u(k)`` as duties (a state's legs as 0 and 1 in switching
+    mode); ``obs["applied"]`` is the state of the gates at the period's start.
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
@@ -59,11 +66,15 @@ class CurrentControlEnv(gym.Env):  # type: ignore[misc]
         return self._obs(self._envs.reset(drive_seeds(self.np_random, 1))), {}
 
     def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        """Run one period; ``action`` (0..7) is the state applied from the next one."""
-        a = _index("action", action, "a switching state in 0..7", 7)
-        out = self._envs.step(np.array([a], dtype=np.uint8))
-        terminated, truncated = bool(out[6][0]), bool(out[7][0])
-        return self._obs(out[:5]), float(out[5][0]), terminated, truncated, {}
+        """Run one period; ``action`` (0..7, or three duties) is applied from the next one."""
+        if self.options.action == "duty":
+            out = self._envs.step(duty_array("action", action, (3,)).reshape(1, 3))
+        else:
+            a = _index("action", action, "a switching state in 0..7", 7)
+            out = self._envs.step(np.array([a], dtype=np.uint8))
+        n = len(FIELDS)
+        terminated, truncated = bool(out[n + 1][0]), bool(out[n + 2][0])
+        return self._obs(out[:n]), float(out[n][0]), terminated, truncated, {}
 
 
 __all__ = ["CurrentControlEnv"]

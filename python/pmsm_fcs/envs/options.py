@@ -11,7 +11,7 @@ from typing import Any, Optional
 import numpy as np
 
 from .. import _core
-from ..errors import ParameterError
+from ..errors import ArrayShapeError, ArrayTypeError, ParameterError
 from ..simulation.parts import (
     check_finite,
     check_int,
@@ -68,12 +68,6 @@ class EnvOptions:
         motor = _core.MotorParams.paper() if motor is None else check_motor("motor", motor)
         if action not in ACTIONS:
             raise ParameterError(f"action = {action!r} is not allowed: expected one of {ACTIONS}")
-        if action == "duty":
-            raise NotImplementedError(
-                "action = 'duty' is not available yet: it applies leg duty cycles through "
-                "the modulator of the modulated-control work (issue 19), which this build "
-                "does not have; use action = 'switching'"
-            )
         if not isinstance(random_start, (bool, np.bool_)):
             raise ParameterError(
                 f"random_start = {random_start!r} is not allowed: expected True or False"
@@ -113,7 +107,7 @@ class EnvOptions:
         return _core.CurrentEnvs(
             self.motor, self.ts, self.w_m, self.i_d_ref, self.i_q_ref, self.ref_limit,
             self.random_start, self.max_steps, self.cost, self.lambda_sw,
-            self.current_limit, n,
+            self.current_limit, n, self.action,
         )  # fmt: skip
 
     def current_bound(self) -> float:
@@ -145,16 +139,37 @@ class EnvOptions:
                 "w_e": spaces.Box(-w, w, (1,), f64),
                 "ref_dq": spaces.Box(-r, r, (2,), f64),
                 "applied": spaces.Discrete(8),
+                "applied_duty": spaces.Box(0.0, 1.0, (3,), f64),
             }
         )
 
     def action_space(self) -> Any:
-        """One drive's action: the switching state (spec §2 order) for the next period."""
+        """One drive's action for the next period: the switching state (spec §2 order), or
+        with ``action="duty"`` the duty cycles of legs a, b, c."""
+        if self.action == "duty":
+            return spaces.Box(0.0, 1.0, (3,), np.float64)
         return spaces.Discrete(8)
 
 
 #: The fields of the observation, in the order the Rust environments return them.
-FIELDS = ("i_dq", "theta_e", "w_e", "ref_dq", "applied")
+FIELDS = ("i_dq", "theta_e", "w_e", "ref_dq", "applied", "applied_duty")
+
+
+def duty_array(name: str, value: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """Duty actions as the contiguous float64 array of ``shape`` the Rust side reads (it
+    checks the range, ``[0, 1]``)."""
+    try:
+        a = np.ascontiguousarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ArrayTypeError(
+            f"{name} = {value!r} is not allowed: expected duty cycles, numbers in [0, 1]"
+        ) from None
+    if a.shape != shape:
+        raise ArrayShapeError(
+            f"{name} has shape {a.shape}, not allowed: expected {shape} (three leg duty "
+            "cycles per drive)"
+        )
+    return a
 
 
 def drive_seeds(rng: np.random.Generator, n: int) -> list[int]:
@@ -162,4 +177,12 @@ def drive_seeds(rng: np.random.Generator, n: int) -> list[int]:
     return [int(s) for s in rng.integers(0, 2**63, size=n, dtype=np.int64)]
 
 
-__all__ = ["ACTIONS", "CURRENT_LIMIT_FACTOR", "FIELDS", "EnvOptions", "drive_seeds", "gym"]
+__all__ = [
+    "ACTIONS",
+    "CURRENT_LIMIT_FACTOR",
+    "FIELDS",
+    "EnvOptions",
+    "drive_seeds",
+    "duty_array",
+    "gym",
+]

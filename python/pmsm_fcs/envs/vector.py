@@ -15,7 +15,7 @@ from typing import Any, Optional, Union
 import numpy as np
 
 from ..errors import ArrayShapeError, ParameterError
-from .options import FIELDS, EnvOptions, drive_seeds, gym
+from .options import FIELDS, EnvOptions, drive_seeds, duty_array, gym
 
 try:
     from gymnasium.vector import AutoresetMode
@@ -32,8 +32,9 @@ class CurrentControlVectorEnv(gym.vector.VectorEnv):  # type: ignore[misc]
     """``num_envs`` drives of :class:`pmsm_fcs.envs.CurrentControlEnv`, with its options.
 
     Observations are the single environment's, batched: ``i_dq (N, 2)``, ``theta_e (N,
-    1)``, ``w_e (N, 1)``, ``ref_dq (N, 2)``, ``applied (N,)``; actions an integer array
-    of N switching states.
+    1)``, ``w_e (N, 1)``, ``ref_dq (N, 2)``, ``applied (N,)``, ``applied_duty (N, 3)``;
+    actions an integer array of N switching states, or with ``action="duty"`` an array
+    (N, 3) of leg duty cycles.
     """
 
     metadata: dict[str, Any] = {"render_modes": [], **_AUTORESET}
@@ -91,8 +92,11 @@ class CurrentControlVectorEnv(gym.vector.VectorEnv):  # type: ignore[misc]
         self, actions: Any
     ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """One period of every drive; ``actions[b]`` is drive b's state from the next one."""
+        if self.options.action == "duty":
+            actions = duty_array("actions", actions, (self.num_envs, 3))
         out = self._envs.step(np.asarray(actions))
-        return self._obs(out[:5]), out[5], out[6], out[7], {}
+        n = len(FIELDS)
+        return self._obs(out[:n]), out[n], out[n + 1], out[n + 2], {}
 
 
 def make_vec(num_envs: int = 1, **options: Any) -> CurrentControlVectorEnv:

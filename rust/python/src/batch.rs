@@ -24,7 +24,7 @@ use pyo3::types::{PyDict, PyTuple};
 const NAMES: [&str; 6] = ["i_d", "i_q", "theta_e", "w_e", "i_d_ref", "i_q_ref"];
 
 /// A short description of what the caller passed, for error messages.
-fn describe(obj: &Bound<'_, PyAny>) -> String {
+pub(crate) fn describe(obj: &Bound<'_, PyAny>) -> String {
     let ty = obj
         .get_type()
         .name()

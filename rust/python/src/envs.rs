@@ -11,6 +11,12 @@
 //! passes `current_limit` and is truncated after `max_steps` steps. A finished drive is
 //! reset by the next step (gymnasium's "next step" autoreset), which ignores its action.
 //!
+//! With duty actions (`action="duty"`) `u(k)` is three leg duty cycles in `[0, 1]`: the
+//! period runs the centre-aligned gates of `pmsm_fcs_sim::centred` through the edges plant
+//! (`Plant::step_gates`, the pieces between the leg edges integrated exactly), and the
+//! switching term counts the leg edges the plant reports for that period, halved (a PWM
+//! pulse has two edges per leg): `lambda_sw * edges / 2`.
+//!
 //! The random draws (references when not given, the start with `random_start`) come from
 //! one SplitMix64 generator per drive, seeded from the Python side's seeded generator.
 
@@ -51,8 +57,13 @@ impl SplitMix64 {
 #[derive(Clone, Copy, Debug, Default)]
 struct Drive {
     x: sim::PlantState,
-    /// `u(k)`: the state held during the coming period.
+    /// `u(k)`: the state held during the coming period (with duty actions: the legs'
+    /// gate levels at its start).
     applied: u8,
+    /// `u(k)` as leg duty cycles (a state's legs are duties of 0 and 1).
+    duty: [f64; 3],
+    /// The legs' gate levels at the end of the last period (duty actions).
+    legs: sim::Legs,
     /// `(id*, iq*)` of the episode [A].
     reference: [f64; 2],
     steps: u64,
@@ -73,6 +84,22 @@ struct Setup {
     l2: bool,
     lambda_sw: f64,
     current_limit: f64,
+    /// Duty actions (through the edges plant) instead of switching states.
+    duty: bool,
+}
+
+/// One drive's action: a switching state (0..=7) or three leg duty cycles in `[0, 1]`.
+#[derive(Clone, Copy, Debug)]
+enum Action {
+    State(u8),
+    Duty([f64; 3]),
+}
+
+/// The leg levels of a state as duty cycles of 0 and 1.
+fn state_duty(state: u8) -> [f64; 3] {
+    sim::Gates::state(state)
+        .start
+        .map(|g| f64::from(u8::from(g)))
 }
 
 impl Setup {
@@ -94,20 +121,36 @@ impl Setup {
             d.x.i_q = d.rng.uniform(-l, l);
         }
         d.applied = 0;
+        d.duty = [0.0; 3];
+        d.legs = sim::Legs::default();
         d.steps = 0;
         d.done = false;
     }
 
     /// One period of drive `d` with `action` chosen for the next: `(reward, terminated,
     /// truncated)`; a drive that ended at the last step is reset instead, `(0, false, false)`.
-    fn step(&self, d: &mut Drive, action: u8) -> (f64, bool, bool) {
+    fn step(&self, d: &mut Drive, action: Action) -> (f64, bool, bool) {
         if d.done {
             self.start(d);
             return (0.0, false, false);
         }
-        self.plant.step(&mut d.x, d.applied, 0.0);
-        let switched = core_::switching::transitions(d.applied as usize, action as usize);
-        d.applied = action;
+        let switched = match action {
+            Action::State(a) => {
+                self.plant.step(&mut d.x, d.applied, 0.0);
+                let n = core_::switching::transitions(d.applied as usize, a as usize);
+                (d.applied, d.duty) = (a, state_duty(a));
+                f64::from(n)
+            }
+            Action::Duty(a) => {
+                let ts = self.plant.ts();
+                let gates = sim::centred(d.duty, ts);
+                let period = self
+                    .plant
+                    .step_gates(&mut d.x, &mut d.legs, &gates, 0.0, &mut []);
+                (d.applied, d.duty) = (sim::centred(a, ts).start_state(), a);
+                0.5 * f64::from(period.edges)
+            }
+        };
         d.steps += 1;
         let (e_d, e_q) = (d.reference[0] - d.x.i_d, d.reference[1] - d.x.i_q);
         let error = if self.l2 {
@@ -115,7 +158,7 @@ impl Setup {
         } else {
             core_::cost::error::<false>(e_d, e_q)
         };
-        let reward = -(error + self.lambda_sw * switched as f64);
+        let reward = -(error + self.lambda_sw * switched);
         // Written so that a NaN current also ends the episode.
         let inside = d.x.i_d.abs() <= self.current_limit && d.x.i_q.abs() <= self.current_limit;
         let terminated = !inside;
@@ -163,7 +206,8 @@ fn finite(name: &str, v: f64, positive: bool) -> PyResult<f64> {
 
 impl CurrentEnvs {
     /// The observation arrays: `i_dq (N, 2)`, `theta_e (N, 1)`, `w_e (N, 1)`,
-    /// `ref_dq (N, 2)`, `applied (N,)` (int64, the dtype of gymnasium's `Discrete`).
+    /// `ref_dq (N, 2)`, `applied (N,)` (int64, the dtype of gymnasium's `Discrete`),
+    /// `applied_duty (N, 3)`.
     fn observe<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
         let n = self.drives.len();
         let w_e = self.setup.plant.motor().p as f64 * self.setup.plant.held_w_m().unwrap_or(0.0);
@@ -171,7 +215,9 @@ impl CurrentEnvs {
         let mut r_dq = Vec::with_capacity(2 * n);
         let mut theta = Vec::with_capacity(n);
         let mut applied = Vec::with_capacity(n);
+        let mut duty = Vec::with_capacity(3 * n);
         for d in &self.drives {
+            duty.extend_from_slice(&d.duty);
             i_dq.extend_from_slice(&[d.x.i_d, d.x.i_q]);
             r_dq.extend_from_slice(&d.reference);
             theta.push(d.x.theta_e);
@@ -185,6 +231,7 @@ impl CurrentEnvs {
                 .into_any(),
             r_dq.into_pyarray(py).reshape([n, 2])?.into_any(),
             applied.into_pyarray(py).into_any(),
+            duty.into_pyarray(py).reshape([n, 3])?.into_any(),
         ])
     }
 }
@@ -193,7 +240,7 @@ impl CurrentEnvs {
 impl CurrentEnvs {
     #[new]
     #[pyo3(signature = (motor, ts, w_m, i_d_ref, i_q_ref, ref_limit, random_start, max_steps,
-                        cost, lambda_sw, current_limit, num_envs))]
+                        cost, lambda_sw, current_limit, num_envs, action="switching"))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         #[pyo3(from_py_with = plant_motor)] motor: core_::MotorParams,
@@ -208,6 +255,7 @@ impl CurrentEnvs {
         lambda_sw: f64,
         current_limit: f64,
         num_envs: usize,
+        action: &str,
     ) -> PyResult<Self> {
         let plant = sim::Plant::held_speed(motor, ts, w_m).map_err(crate::errors::to_py)?;
         for (name, v) in [("i_d_ref", i_d_ref), ("i_q_ref", i_q_ref)] {
@@ -223,6 +271,17 @@ impl CurrentEnvs {
         if !(lambda_sw.is_finite() && lambda_sw >= 0.0) {
             return Err(parameter("lambda_sw", lambda_sw, "a finite number >= 0"));
         }
+        let duty = match action {
+            "switching" => false,
+            "duty" => true,
+            _ => {
+                return Err(parameter(
+                    "action",
+                    format!("{action:?}"),
+                    "\"switching\" or \"duty\"",
+                ))
+            }
+        };
         if max_steps == 0 {
             return Err(parameter("max_steps", 0, "an integer >= 1"));
         }
@@ -238,6 +297,7 @@ impl CurrentEnvs {
             l2,
             lambda_sw,
             current_limit: finite("current_limit", current_limit, true)?,
+            duty,
         };
         let mut drives = Vec::new();
         drives.try_reserve_exact(num_envs).map_err(|_| {
@@ -293,21 +353,28 @@ impl CurrentEnvs {
         PyTuple::new(py, self.observe(py)?)
     }
 
-    /// Steps every drive with its action (an integer array of N states in 0..7):
-    /// ``(i_dq, theta_e, w_e, ref_dq, applied, reward, terminated, truncated)``.
+    /// Steps every drive with its action (an integer array of N states in 0..7, or with
+    /// ``action="duty"`` a float64 array (N, 3) of leg duty cycles in [0, 1]):
+    /// ``(i_dq, theta_e, w_e, ref_dq, applied, applied_duty, reward, terminated,
+    /// truncated)``.
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         actions: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyTuple>> {
-        let actions = crate::batch::state_array(actions, "actions")?;
         let n = self.drives.len();
-        if actions.len() != n {
-            return Err(ArrayShapeError::new_err(format!(
-                "actions has length {}, not allowed: expected {n} (one per drive)",
-                actions.len()
-            )));
-        }
+        let actions = if self.setup.duty {
+            duty_actions(actions, n)?
+        } else {
+            let states = crate::batch::state_array(actions, "actions")?;
+            if states.len() != n {
+                return Err(ArrayShapeError::new_err(format!(
+                    "actions has length {}, not allowed: expected {n} (one per drive)",
+                    states.len()
+                )));
+            }
+            states.into_iter().map(Action::State).collect()
+        };
         let mut reward = vec![0.0; n];
         let mut terminated = vec![false; n];
         let mut truncated = vec![false; n];
@@ -329,6 +396,39 @@ impl CurrentEnvs {
         out.push(truncated.into_pyarray(py).into_any());
         PyTuple::new(py, out)
     }
+}
+
+/// The duty actions of `n` drives: a float64 array (n, 3) of finite duties in `[0, 1]`.
+fn duty_actions(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Action>> {
+    let array = obj
+        .extract::<numpy::PyReadonlyArray2<'_, f64>>()
+        .map_err(|_| {
+            crate::errors::ArrayTypeError::new_err(format!(
+                "actions must be a 2-D numpy array of float64 duty cycles, got {}",
+                crate::batch::describe(obj)
+            ))
+        })?;
+    let view = array.as_array();
+    if view.dim() != (n, 3) {
+        return Err(ArrayShapeError::new_err(format!(
+            "actions has shape {:?}, not allowed: expected ({n}, 3) (three leg duty cycles \
+             per drive)",
+            view.dim()
+        )));
+    }
+    let mut out = Vec::with_capacity(n);
+    for (b, row) in view.outer_iter().enumerate() {
+        let duty = [row[0], row[1], row[2]];
+        if !duty.iter().all(|d| (0.0..=1.0).contains(d)) {
+            return Err(parameter(
+                &format!("actions[{b}]"),
+                format!("{duty:?}"),
+                "three duty cycles in [0, 1]",
+            ));
+        }
+        out.push(Action::Duty(duty));
+    }
+    Ok(out)
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {

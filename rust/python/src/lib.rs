@@ -4,8 +4,8 @@
 mod args;
 mod batch;
 mod controller;
-mod envs;
 mod current;
+mod envs;
 mod errors;
 mod fine;
 mod modulated;
