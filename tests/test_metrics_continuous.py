@@ -135,3 +135,24 @@ def test_the_replayed_current_is_the_piecewise_exact_solution():
     assert sorted(want) == list(range(8))
     np.testing.assert_allclose(got, [want[j] for j in range(8)], rtol=0, atol=1e-9)
     assert np.ptp(got[:, 0]) > 0.05  # the current moved between the points
+
+
+def test_simulate_runs_foc_with_svpwm_and_prints_both_distortions(tmp_path, capsys):
+    from pmsm_fcs import cli
+
+    out = tmp_path / "foc.npz"
+    code = cli.main([
+        "simulate", "--strategy", "foc", "--modulator", "svpwm", "--held-speed",
+        "--speed", "0:1000", "--speed-loop", "none", "--iq", "0:4.76",
+        "--ts", str(1 / 6500), "--t-end", "0.5", "--out", str(out),
+    ])  # fmt: skip
+    text = capsys.readouterr().out
+    assert code == 0 and "foc + svpwm" in text and "switching frequency 6.50 kHz" in text
+    assert "the current between the samples" in text and "TD 0.00 %" in text  # samples
+    r = sim.Results.load_npz(out)
+    assert r.duty is not None and r.metadata["strategy"] == "foc"
+    assert r.metrics(0.3, 0.5)["f_sw"] == pytest.approx(6500.0, rel=1e-9)
+    code = cli.main(["simulate", "--strategy", "im", "--modulator", "svpwm", "--t-end", "0.01"])
+    assert code != 0 and "--modulator and --current-bandwidth are not allowed" in (
+        capsys.readouterr().err
+    )

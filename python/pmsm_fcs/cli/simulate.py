@@ -90,8 +90,14 @@ def register(subparsers: Any) -> None:
     g = p.add_argument_group("the current controller")
     # Names, horizon ranges and defaults come from the core's strategy table (spec §5).
     table = _core.STRATEGIES
-    g.add_argument("--strategy", default=_core.DEFAULT_STRATEGY, choices=tuple(table),
-                   help="current controller (default %(default)s)")  # fmt: skip
+    g.add_argument("--strategy", default=_core.DEFAULT_STRATEGY,
+                   choices=tuple(table) + tuple(_core.MODULATED_STRATEGIES),
+                   help="current controller (default %(default)s; foc, deadbeat and "
+                   "modulation_limit are modulated: PWM with the carrier period --ts)")  # fmt: skip
+    g.add_argument("--modulator", default=None, choices=_core.MODULATORS,
+                   help="carrier modulator of a modulated --strategy (default svpwm)")  # fmt: skip
+    g.add_argument("--current-bandwidth", type=bounded(1.0, 1e6, "Hz"), default=None,
+                   help="closed-loop current bandwidth of foc [Hz] (default 0.05 / ts)")  # fmt: skip
     g.add_argument("--horizon", type=int, default=None,
                    help="prediction horizon N; default and range per strategy: " + ", ".join(
                        f"{name} {d} ({lo}-{hi})" for name, (lo, hi, d) in table.items()
@@ -259,6 +265,15 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
     )
     if args.alpha is not None:
         options["alpha"] = args.alpha
+    if args.strategy in _core.MODULATED_STRATEGIES:  # a modulated controller reads none of these
+        for name in ("horizon", "im_cost", "lambda_sw", "cost", "angle_offset", "node_budget"):
+            options.pop(name)
+        options.update(modulator=args.modulator, current_bandwidth=args.current_bandwidth)
+    elif args.modulator is not None or args.current_bandwidth is not None:
+        raise ParameterError(
+            f"--modulator and --current-bandwidth are not allowed with --strategy "
+            f"{args.strategy}: only {', '.join(_core.MODULATED_STRATEGIES)} read them"
+        )
     if args.scenario is not None:
         given = [k for k, v in own.items() if v is not None]
         if given:

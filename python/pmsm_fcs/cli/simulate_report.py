@@ -28,12 +28,17 @@ def print_own_metrics(cfg: Any, r: Any) -> None:
           f"(std {r.T_e[tail].std():.4f}), i_d {r.i_d[tail].mean():.4f} A, i_q "
           f"{r.i_q[tail].mean():.4f} A (iq* {r.i_q_ref[tail].mean():.4f} A)")  # fmt: skip
     f_sw = metrics.switching_frequency(r.state, r.ts)
+    if r.edges is not None:  # the plant's leg edges (PWM, dead time included)
+        f_sw = float(r.edges[tail].sum()) / (6.0 * len(r.edges[tail]) * r.ts)
     line = f"switching frequency {f_sw / 1e3:.2f} kHz"
     f1 = cfg.motor.p * abs(float(r.w_m[tail].mean())) / (2 * np.pi)
     try:
-        res = metrics.thd(r.i_a[tail], 1.0 / r.ts, f1)
-        if res.valid:
-            line += f"; THD50 of i_a {res.thd50:.2f} % over {res.periods} periods of {f1:.1f} Hz"
+        m = r.metrics(float(r.t[tail][0]), float(r.t[-1]) + 0.5 * r.ts)
+        if m["valid"]:
+            line += (f"; i_a over {m['periods']} periods of {f1:.1f} Hz: THD50 "
+                     f"{m['thd50']:.2f} %, TD {m['td']:.2f} % (the current between the "
+                     f"samples; of the samples: THD50 {m['thd50_sampled']:.2f} %, TD "
+                     f"{m['td_sampled']:.2f} %)")  # fmt: skip
     except ParameterError:  # too short a window, or no rotation: no THD to report
         pass
     print(line)
@@ -46,9 +51,10 @@ def print_run(args: Any, cfg: Any, scenario: Optional[Any], r: Any, wall: float)
     from ..report import text as tx
 
     ctrl = cfg.controller()
-    horizon = ctrl.horizon
+    horizon = getattr(ctrl, "horizon", None)  # a modulated controller has its modulator
     speed_loop = cfg.speed_loop
-    label = f"{args.strategy}-{horizon}, {speed_loop}" + (
+    name = f"{args.strategy}-{horizon}" if horizon else f"{args.strategy} + {cfg.modulator}"
+    label = f"{name}, {speed_loop}" + (
         f" ({args.eso_gains})" * (speed_loop == "eso")
     )
     if scenario is not None:
