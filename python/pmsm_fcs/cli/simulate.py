@@ -97,7 +97,7 @@ def register(subparsers: Any) -> None:
     g.add_argument("--modulator", default=None, choices=_core.MODULATORS,
                    help="carrier modulator of a modulated --strategy (default svpwm)")  # fmt: skip
     g.add_argument("--current-bandwidth", type=bounded(1.0, 1e6, "Hz"), default=None,
-                   help="closed-loop current bandwidth of foc [Hz] (default 0.05 / ts)")  # fmt: skip
+                   help="current-loop bandwidth of foc [Hz] (default 0.05 / ts)")  # fmt: skip
     g.add_argument("--horizon", type=int, default=None,
                    help="prediction horizon N; default and range per strategy: " + ", ".join(
                        f"{name} {d} ({lo}-{hi})" for name, (lo, hi, d) in table.items()
