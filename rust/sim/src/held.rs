@@ -17,7 +17,26 @@
 //! `Phi = exp(m tau) (C I + S N)`, `C = cosh(s tau)`, `S = sinh(s tau) / s`, `s = sqrt
 //! delta` (cos and sin for `delta < 0`; `C = 1`, `S = tau` for `delta = 0`).
 
+use crate::expm::Mat5;
 use pmsm_fcs_core::MotorParams;
+
+/// The held-speed system matrix `M` of `(i_d, i_q, u_d, u_q, 1)` (paper eq. 1-2, `w_e`
+/// held; the dq voltage of a constant alpha-beta vector seen from a frame turning at
+/// `w_e`), whose exponential the plant takes for a whole period.
+pub(crate) fn system(motor: &MotorParams, w_e: f64) -> Mat5 {
+    let (rs, ld, lq, psi_f) = (motor.rs, motor.ld, motor.lq, motor.psi_f);
+    let mut a: Mat5 = [[0.0; 5]; 5];
+    a[0][0] = -rs / ld;
+    a[0][1] = w_e * lq / ld;
+    a[0][2] = 1.0 / ld;
+    a[1][0] = -w_e * ld / lq;
+    a[1][1] = -rs / lq;
+    a[1][3] = 1.0 / lq;
+    a[1][4] = -w_e * psi_f / lq;
+    a[2][3] = w_e;
+    a[3][2] = -w_e;
+    a
+}
 
 /// The held-speed current dynamics of one motor at one electrical speed, solved.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -144,22 +163,7 @@ fn solve4(mut a: [[f64; 5]; 4]) -> [f64; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::expm::{expm, Mat5};
-
-    /// The held-speed system matrix of `plant.rs`, times `tau`.
-    fn system(m: &MotorParams, w_e: f64, tau: f64) -> Mat5 {
-        let mut a: Mat5 = [[0.0; 5]; 5];
-        a[0][0] = -m.rs / m.ld;
-        a[0][1] = w_e * m.lq / m.ld;
-        a[0][2] = 1.0 / m.ld;
-        a[1][0] = -w_e * m.ld / m.lq;
-        a[1][1] = -m.rs / m.lq;
-        a[1][3] = 1.0 / m.lq;
-        a[1][4] = -w_e * m.psi_f / m.lq;
-        a[2][3] = w_e;
-        a[3][2] = -w_e;
-        a.map(|row| row.map(|x| x * tau))
-    }
+    use crate::expm::expm;
 
     #[test]
     fn closed_form_rows_are_the_matrix_exponential() {
@@ -184,7 +188,7 @@ mod tests {
             for w_e in [0.0, 1e-3, 418.9, -2500.0, 2e4] {
                 let exact = Exact::new(&m, w_e);
                 for tau in [0.0, 1e-9, 3.7e-6, 30e-6, 1e-3] {
-                    let want = expm(&system(&m, w_e, tau));
+                    let want = expm(&system(&m, w_e).map(|row| row.map(|x| x * tau)));
                     let got = exact.rows(tau);
                     for i in 0..2 {
                         for j in 0..5 {

@@ -23,8 +23,8 @@
 //!
 //! The electrical angle is wrapped into `[0, 2 pi)` after every period.
 
-use crate::expm::{expm, Mat5};
-use crate::held::{apply, Exact};
+use crate::expm::expm;
+use crate::held::{apply, system, Exact};
 use crate::rk4::Rk4;
 use crate::transforms::Rotation;
 use core::f64::consts::TAU;
@@ -129,19 +129,8 @@ impl Plant {
         if !w_m.is_finite() {
             return Err(Error::parameter("w_m", w_m, "a finite number"));
         }
-        let (rs, ld, lq, psi_f) = (motor.rs, motor.ld, motor.lq, motor.psi_f);
         let w_e = motor.p as f64 * w_m;
-        let mut a: Mat5 = [[0.0; 5]; 5];
-        a[0][0] = -rs / ld;
-        a[0][1] = w_e * lq / ld;
-        a[0][2] = 1.0 / ld;
-        a[1][0] = -w_e * ld / lq;
-        a[1][1] = -rs / lq;
-        a[1][3] = 1.0 / lq;
-        a[1][4] = -w_e * psi_f / lq;
-        // (u_d, u_q) of a constant alpha-beta vector seen from a frame turning at w_e.
-        a[2][3] = w_e;
-        a[3][2] = -w_e;
+        let a = system(&motor, w_e);
         let phi = expm(&a.map(|row| row.map(|x| x * ts)));
         Ok(Self {
             motor,

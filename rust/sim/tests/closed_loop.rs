@@ -1,10 +1,13 @@
 //! The closed loop: a speed step is reached and held, batches equal lone runs bit for bit
 //! (lock-step lanes and threads change nothing), and bad inputs are refused.
 
-use pmsm_fcs_core::{Controller, ControllerConfig, Cost, Eso, MotorParams, SpeedPi, Strategy};
+use pmsm_fcs_core::{
+    Controller, ControllerConfig, Cost, Eso, ModulatedConfig, ModulatedController,
+    ModulatedStrategy, MotorParams, SpeedPi, Strategy,
+};
 use pmsm_fcs_sim::{
-    simulate, simulate_batch, BatchRun, DAxis, Drive, Inputs, Plant, PlantState, Sensors, SimError,
-    SpeedLoop, Trace,
+    simulate, simulate_batch, BatchRun, Control, DAxis, Drive, Inputs, Plant, PlantState, Sensors,
+    SimError, SpeedLoop, Trace,
 };
 
 const TS: f64 = 30e-6;
@@ -345,7 +348,18 @@ fn bad_inputs_are_refused_before_anything_runs() {
 fn chunked_batch_runs_equal_one_go_bit_for_bit() {
     // Chunks of 37 periods (not a multiple of the speed divider) on 2 threads, five drives
     // of two lengths: exactly the arrays of a run in one go.
-    let ctrl = controller(Strategy::Im, 2);
+    chunked_equals_one_go(Control::Fcs(&controller(Strategy::Im, 2)));
+    // A modulated controller: each drive's own integrators carry over the chunks.
+    let m = MotorParams::paper();
+    let foc = ModulatedController::new(m, ModulatedConfig::new(TS, ModulatedStrategy::Foc));
+    let edges = chunked_equals_one_go(Control::Modulated(&foc.unwrap()));
+    // Centre-aligned PWM: six leg edges a period (fewer only where a leg clamps).
+    assert!(edges > 5.5 * 900.0, "{edges}");
+}
+
+/// The check of `chunked_batch_runs_equal_one_go_bit_for_bit` for `ctrl`; the leg edges of
+/// drive 0 over its 900 periods.
+fn chunked_equals_one_go(ctrl: Control<'_>) -> f64 {
     let w = vec![80.0; 900];
     let load: Vec<f64> = (0..900).map(|j| if j > 400 { 2.0 } else { 0.0 }).collect();
     let iq = vec![2.0; 900];
@@ -366,7 +380,7 @@ fn chunked_batch_runs_equal_one_go_bit_for_bit() {
         .collect();
     let mut whole: Vec<Log> = lens.iter().map(|&n| Log::new(n)).collect();
     let ends = simulate_batch(
-        &ctrl,
+        ctrl,
         DIV,
         &drives,
         &inputs,
@@ -376,7 +390,7 @@ fn chunked_batch_runs_equal_one_go_bit_for_bit() {
     .unwrap();
     let mut chunked: Vec<Log> = lens.iter().map(|&n| Log::new(n)).collect();
     let traces = chunked.iter_mut().map(|l| l.trace()).collect();
-    let mut run = BatchRun::new(&ctrl, DIV, &drives, &inputs, traces).unwrap();
+    let mut run = BatchRun::new(ctrl, DIV, &drives, &inputs, traces).unwrap();
     let mut calls = 0;
     while run.advance(37, 2).unwrap() > 0 {
         calls += 1;
@@ -387,9 +401,11 @@ fn chunked_batch_runs_equal_one_go_bit_for_bit() {
     for (b, (a, c)) in whole.iter().zip(&chunked).enumerate() {
         assert_eq!(a.bits(), c.bits(), "drive {b}");
         assert_eq!((&a.state, &a.evaluations), (&c.state, &c.evaluations));
+        assert_eq!(a.edges, c.edges);
         assert_eq!(ends[b].state, chunk_ends[b].state);
         assert_eq!(ends[b].applied, chunk_ends[b].applied);
     }
+    whole[0].edges.iter().map(|&e| f64::from(e)).sum::<f64>()
 }
 
 #[test]
