@@ -188,6 +188,8 @@ impl Setup {
 /// current_limit : float
 ///     An episode terminates when ``|i_d|`` or ``|i_q|`` passes it [A].
 /// num_envs : int
+/// action : str
+///     ``"switching"`` (states 0..7) or ``"duty"`` (three leg duty cycles in [0, 1]).
 #[pyclass(module = "pmsm_fcs._core", name = "CurrentEnvs")]
 pub struct CurrentEnvs {
     setup: Setup,
