@@ -4,13 +4,16 @@
 mod args;
 mod batch;
 mod controller;
+mod current;
 mod envs;
 mod errors;
+mod fine;
 mod modulated;
 mod params;
 mod plant;
 mod signals;
 mod sim;
+mod sim_outputs;
 mod simd;
 mod speed;
 mod timing;
@@ -31,7 +34,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     timing::register(m)?;
     simd::register(m)?;
     envs::register(m)?;
-
     modulated::register(m)?;
     Ok(())
 }

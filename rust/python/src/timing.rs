@@ -100,6 +100,8 @@ impl Step for Modulated {
             horizon: 0,
             limited: s.limited,
             fault: false,
+            lower_bound: s.duty[0],
+            gap: 0.0,
         };
         Some((d, false))
     }
