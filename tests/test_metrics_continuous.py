@@ -137,6 +137,7 @@ def test_the_replayed_current_is_the_piecewise_exact_solution():
     assert np.ptp(got[:, 0]) > 0.05  # the current moved between the points
 
 
+@pytest.mark.slow
 def test_simulate_runs_foc_with_svpwm_and_prints_both_distortions(tmp_path, capsys):
     from pmsm_fcs import cli
 
