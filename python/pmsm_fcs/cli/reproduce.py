@@ -62,6 +62,14 @@ def register(subparsers: Any) -> None:
         help="ensemble seed: which members are drawn (default 0, whose member 0 is the "
         "reference run)",
     )
+    p.add_argument(
+        "--cache",
+        default=None,
+        metavar="DIR",
+        help="keep each ensemble's results in DIR, keyed by its complete settings (with the "
+        "package version and the core's build); a rerun reuses what did not change and the "
+        "report says what was reused",
+    )
     p.set_defaults(func=_main)
 
 
@@ -81,6 +89,7 @@ def _main(args: Any) -> int:
             args.engine,
             args.ensemble,
             args.seed,
+            args.cache,
         )
     except ModuleNotFoundError as exc:
         why = (
@@ -93,6 +102,15 @@ def _main(args: Any) -> int:
     except (ParameterError, ConnectionError) as exc:
         print(f"pmsm-fcs reproduce: error: {exc}", file=sys.stderr)
         return 2
+    except sweep.WorkerDied as exc:
+        keep = (
+            f"the finished ensembles are in the cache {args.cache}: a rerun with the same "
+            "--cache reuses them"
+            if args.cache
+            else "rerun with --cache DIR to keep finished ensembles across a failure"
+        )
+        print(f"pmsm-fcs reproduce: error: {exc}; {keep}", file=sys.stderr)
+        return 1
     except OSError as exc:  # the disk filled up while writing: the previous results stay
         print(
             f"pmsm-fcs reproduce: error: writing the results failed ({exc}); "

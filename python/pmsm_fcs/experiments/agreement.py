@@ -34,7 +34,7 @@ import numpy as np
 
 from .. import sweep
 from ..simulation import SimConfig, Steps, rad_s_to_rpm, rpm_to_rad_s
-from . import scenarios
+from . import runs, scenarios
 from .scenarios import SPEED_BAND_RPM
 
 #: Seconds after a load step counted as its transient.
@@ -112,10 +112,29 @@ def _classes(case: Case, r: Any, s: Any, n: int) -> dict[str, np.ndarray]:
 
 def run_case(case: Case) -> dict[str, Any]:
     """Simulate one IM run and compare its decisions with full enumeration (a sweep task)."""
+    return runs.run_need(need(case))
+
+
+def need(case: Case) -> runs.Need:
+    """The one run of a case (:mod:`pmsm_fcs.experiments.runs`)."""
+    label = f"{case.run} im-{case.horizon} {case.im_cost}"
+    return runs.Need("agreement", label, (_config(case)[0],), measure, _only, case)
+
+
+def _only(case: Case, per: list[dict[str, Any]]) -> dict[str, Any]:
+    return per[0]
+
+
+def needs(quick: bool, engine: str, members: Any = None, seed: Any = None) -> list[runs.Need]:
+    """One run per (scenario, horizon, IM cost); single runs (member 0), not ensembles."""
+    return [need(t.arg) for t in tasks(quick, engine)]
+
+
+def measure(case: Case, index: int, r: Any) -> dict[str, Any]:
+    """The decisions of the run ``r`` compared with full enumeration, per class."""
     from .. import _core
 
     cfg, s = _config(case)
-    r = sweep.simulate(cfg, case.engine)
     n = len(r) - 1  # the decision made at k is state[k + 1]
     m = cfg.controller_motor
     args = (
@@ -192,4 +211,14 @@ def summarise(results: Sequence[dict[str, Any]], quick: bool = False) -> dict[st
     }
 
 
-__all__ = ["CLASSES", "Case", "current_steps_config", "run_case", "summarise", "tasks"]
+__all__ = [
+    "CLASSES",
+    "Case",
+    "current_steps_config",
+    "measure",
+    "need",
+    "needs",
+    "run_case",
+    "summarise",
+    "tasks",
+]

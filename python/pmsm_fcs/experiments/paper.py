@@ -21,7 +21,7 @@ import numpy as np
 from .. import simulation as sim
 from .. import sweep
 from ..analysis import metrics
-from . import ensemble, records, scenarios
+from . import ensemble, records, runs, scenarios
 from . import settings as _settings
 from .ensemble import Member
 from .records import mean_abc
@@ -240,21 +240,53 @@ def figure_data(scenario: Scenario, r: sim.Results) -> dict[str, Any]:
 def run_job(job: Job) -> dict[str, Any]:
     """Simulate one scenario with one controller row, once per ensemble member; the
     ensemble's records (and, if asked, every member's figure data)."""
+    return runs.run_need(need(job))
+
+
+def need(job: Job) -> runs.Need:
+    """The ensemble of one row (:mod:`pmsm_fcs.experiments.runs`)."""
+    base = config(scenarios.get(job.scenario, job.quick), VARIANTS[job.variant], job.ts)
+    label = f"{job.scenario} {job.variant} {job.ts * 1e6:g}us"
+    configs = tuple(m.apply(base) for m in job.members)
+    return runs.Need("paper", label, configs, measure, combine, job)
+
+
+def measure(job: Job, index: int, r: sim.Results) -> dict[str, Any]:
+    """Member ``index``'s records (the sub-window spreads of member 0) and figure data."""
     scenario, variant = scenarios.get(job.scenario, job.quick), VARIANTS[job.variant]
-    base = config(scenario, variant, job.ts)
-    per_member, figures, periods = [], [], 0
-    for m in job.members:
-        r = sweep.simulate(m.apply(base), job.engine)
-        per_member.append(evaluate(scenario, variant, r, spreads=m is job.members[0]))
-        periods += len(r)
-        if job.keep_trace:
-            figures.append(figure_data(scenario, r))
+    return {
+        "records": evaluate(scenario, variant, r, spreads=index == 0),
+        "periods": len(r),
+        "figure": figure_data(scenario, r) if job.keep_trace else None,
+    }
+
+
+def combine(job: Job, per: list[dict[str, Any]]) -> dict[str, Any]:
+    """The ensemble's records, periods and (if kept) the members' figure data."""
+    base = config(scenarios.get(job.scenario, job.quick), VARIANTS[job.variant], job.ts)
     st = _settings.settings(base, job.members, job.seed)
     return {
-        "records": ensemble_records(per_member, st),
-        "periods": periods,
-        "trace": figures if job.keep_trace else None,
+        "records": ensemble_records([p["records"] for p in per], st),
+        "periods": sum(p["periods"] for p in per),
+        "trace": [p["figure"] for p in per] if job.keep_trace else None,
+        "key": (job.scenario, job.variant),
     }
+
+
+def summarise(outputs: Sequence[dict[str, Any]], quick: bool = False) -> dict[str, Any]:
+    """The records of every row, the figure runs' traces by (scenario, variant), periods."""
+    out: dict[str, Any] = {"records": [], "traces": {}, "periods": 0}
+    for res in outputs:
+        out["records"] += res["records"]
+        out["periods"] += res["periods"]
+        if res["trace"] is not None:
+            out["traces"][tuple(res["key"])] = res["trace"]
+    return out
+
+
+def needs(quick: bool, engine: str, members: tuple[Member, ...], seed: int) -> list[runs.Need]:
+    """The paper's runs (:func:`plan`) as ensembles."""
+    return [need(t.arg) for t in tasks(quick, engine, members, seed)]
 
 
 def tasks(

@@ -19,8 +19,9 @@ from typing import Any, Optional
 
 from .. import outputs, sweep
 from ..errors import ParameterError
-from . import agreement, ensemble, pareto, robustness, scenarios, sensitivity
-from .paper import PAPER, SAMPLE_TIMES, VARIANTS, sweep_rows, sweep_series, tasks
+from . import agreement, ensemble, pareto, plan, robustness, scenarios, sensitivity
+from .cache import Cache
+from .paper import PAPER, SAMPLE_TIMES, VARIANTS, sweep_rows, sweep_series
 
 #: The studies beyond the paper, in report order: (name, module).
 STUDIES = (
@@ -47,34 +48,33 @@ def execute(
     engine: str = "auto",
     ensemble_n: Optional[int] = None,
     seed: int = ensemble.DEFAULT_SEED,
+    cache: Any = None,
 ) -> dict[str, Any]:
-    """Run everything as one sweep.
+    """Run everything as one sweep (:func:`pmsm_fcs.experiments.plan.execute`).
 
     ``ensemble_n`` members per run (default :func:`pmsm_fcs.experiments.ensemble.default_n`)
-    drawn with ensemble seed ``seed``. Returns a dict with ``records`` (the paper's runs),
-    ``traces`` (per figure run, the figure data of every member), ``periods`` (simulated in
-    the paper's runs and the studies' sweeps), ``engine``, ``ensemble`` (n, seed, the rule,
-    the members) and one summary per study (``pareto``, ``agreement``, ``robustness``,
+    drawn with ensemble seed ``seed``; ``cache``: a directory (or
+    :class:`~pmsm_fcs.experiments.cache.Cache`) whose entries are reused and where new
+    ones are stored. Returns a dict with ``records`` (the paper's runs), ``traces`` (per
+    figure run, the figure data of every member), ``periods`` (of the distinct runs behind
+    the results, each once), ``engine``, ``ensemble`` (n, seed, the rule, the members),
+    ``timings`` and one summary per study (``pareto``, ``agreement``, ``robustness``,
     ``sensitivity``).
     """
     n = ensemble.default_n(quick) if ensemble_n is None else ensemble_n
     check_ensemble(n, seed)
     members = ensemble.members(n, seed)
     engine = sweep.engine_name(engine)  # decided here, so every worker runs the same loop
-    base = tasks(quick, engine, members, seed)
-    study_tasks = {
-        name: mod.tasks(quick, engine, members, seed)
-        if name in ENSEMBLE_STUDIES
-        else mod.tasks(quick, engine)
-        for name, mod in STUDIES
-    }
-    everything = base + [t for ts in study_tasks.values() for t in ts]
-    results = sweep.run(everything, executor, show_progress, desc="reproduce")
+    if cache is not None and not isinstance(cache, Cache):
+        cache = Cache(cache)
+    entries, timings = plan.execute(quick, members, seed, engine, executor, show_progress, cache)
+    base = plan.SECTIONS[0].summarise(entries["paper"], quick)
     out: dict[str, Any] = {
-        "records": [],
-        "traces": {},
-        "periods": 0,
+        "records": base["records"],
+        "traces": base["traces"],
+        "periods": timings["periods_distinct"],
         "engine": engine,
+        "timings": timings,
         "ensemble": {
             "n": n,
             "seed": seed,
@@ -84,17 +84,8 @@ def execute(
             "noise_seeds": [m.noise_seed for m in members],
         },
     }
-    for task, res in zip(base, results[: len(base)]):
-        out["records"] += res["records"]
-        out["periods"] += res["periods"]
-        if res["trace"] is not None:
-            out["traces"][(task.arg.scenario, task.arg.variant)] = res["trace"]
-    start = len(base)
-    for name, mod in STUDIES:
-        mine = results[start : start + len(study_tasks[name])]
-        start += len(study_tasks[name])
-        out["periods"] += sum(r.get("periods", 0) for r in mine)
-        out[name] = mod.summarise(mine, quick)
+    for section in plan.SECTIONS[1:]:
+        out[section.name] = section.summarise(entries[section.name], quick)
     return out
 
 
@@ -107,21 +98,23 @@ def reproduce(
     engine: str = "auto",
     ensemble_n: Optional[int] = None,
     seed: int = ensemble.DEFAULT_SEED,
+    cache: Any = None,
 ) -> Path:
     """Run everything; write ``report.md``, ``results.json`` and the figures into ``out``.
 
     ``workers`` and ``scheduler`` choose the executor (:func:`pmsm_fcs.sweep.make_executor`),
     ``engine`` the closed loop (:func:`pmsm_fcs.sweep.engine_name`), ``ensemble_n`` and
-    ``seed`` the ensembles (:func:`execute`).
+    ``seed`` the ensembles, ``cache`` a directory of reusable entries (:func:`execute`).
     """
     from .. import __version__
     from ..report.paper import markdown
 
     out_dir = outputs.check_dir("out", out)  # before the work, not after it
     check_ensemble(ensemble.default_n(quick) if ensemble_n is None else ensemble_n, seed)
+    store = None if cache is None else Cache(cache)  # before the work, too
     start = time.perf_counter()
     with sweep.make_executor(workers, scheduler) as executor:
-        res = execute(quick, show_progress, executor, engine, ensemble_n, seed)
+        res = execute(quick, show_progress, executor, engine, ensemble_n, seed, store)
         executor_text = executor.description
     # Everything is written into a staging folder and moved into out_dir only when all of it
     # was written: a full disk or an interruption leaves the previous results whole.
@@ -204,6 +197,7 @@ def _write(
         "periods_simulated": res["periods"],
         "executor": executor_text,
         "engine": res["engine"],
+        "timings": dict(res["timings"], elapsed_s=elapsed),
         "paper": PAPER,
         "ensemble": res["ensemble"],
         "files": sorted(name for pair in files.values() for name in pair),
@@ -212,7 +206,7 @@ def _write(
         **{name: res[name] for name, _ in STUDIES},
     }
     (out_dir / "results.json").write_text(json.dumps(doc, indent=1))
-    run_info = {"executor": executor_text, "engine": res["engine"]}
+    run_info = {"executor": executor_text, "engine": res["engine"], "timings": doc["timings"]}
     text = markdown(records_, figures, quick, elapsed, res["periods"], res, run_info)
     (out_dir / "report.md").write_text(text)
 

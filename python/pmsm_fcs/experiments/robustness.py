@@ -33,7 +33,7 @@ from typing import Any, Optional
 from .. import sweep
 from ..analysis import statistics
 from ..simulation import rpm_to_rad_s
-from . import ensemble, records, scenarios
+from . import ensemble, records, runs, scenarios
 from . import settings as _settings
 from .ensemble import Member
 
@@ -132,7 +132,24 @@ def config(case: Case) -> Any:
 def run_case(case: Case) -> dict[str, Any]:
     """Simulate one case once per ensemble member; the ensemble means of its steady and
     load-step metrics, ``stats`` and ``n`` (a sweep task)."""
-    per = [_run_member(case, m, i == 0) for i, m in enumerate(case.members)]
+    return runs.run_need(need(case))
+
+
+def need(case: Case) -> runs.Need:
+    """The ensemble of one case (:mod:`pmsm_fcs.experiments.runs`)."""
+    base = config(case)
+    configs = tuple(m.apply(base) for m in case.members)
+    return runs.Need("robustness", f"{case.controller} {case.fault}", configs, measure,
+                     combine, case)  # fmt: skip
+
+
+def measure(case: Case, index: int, r: Any) -> dict[str, Any]:
+    """Member ``index``'s metrics (:func:`metrics_of`; the sub-window range of member 0)."""
+    return metrics_of(case, r, index == 0)
+
+
+def combine(case: Case, per: list[dict[str, Any]]) -> dict[str, Any]:
+    """The ensemble entry of a case from its members' :func:`measure`."""
     out, stats = ensemble.combine(per)
     out["periods"] = sum(p["periods"] for p in per)
     if not out["settled"]:
@@ -143,8 +160,9 @@ def run_case(case: Case) -> dict[str, Any]:
     return out
 
 
-def _run_member(case: Case, member: Member, spreads: bool = True) -> dict[str, Any]:
-    return metrics_of(case, sweep.simulate(member.apply(config(case)), case.engine), spreads)
+def needs(quick: bool, engine: str, members: tuple[Member, ...], seed: int) -> list[runs.Need]:
+    """Every controller with every fault, as ensembles."""
+    return [need(t.arg) for t in tasks(quick, engine, members, seed)]
 
 
 def metrics_of(case: Case, r: Any, spreads: bool = True) -> dict[str, Any]:
@@ -271,8 +289,12 @@ __all__ = [
     "SENSOR_FAULTS",
     "Case",
     "Fault",
+    "combine",
     "config",
     "degrades",
+    "measure",
+    "need",
+    "needs",
     "run_case",
     "summarise",
     "tasks",

@@ -17,7 +17,9 @@ The load of ``thd50hz`` is 2 N m, the load step of the paper's experiment (Table
 state its load). ``overcurrent`` is not in the paper: its speed steps ask for far more
 than ``i_max`` (robustness). ``robustness`` is not in the paper either: one load
 step (its dip) followed by a steady window under load, the run of the model-mismatch and
-sensor-fault studies (:mod:`pmsm_fcs.experiments.robustness`).
+sensor-fault studies (:mod:`pmsm_fcs.experiments.robustness`). Nor is ``pareto``: the
+operating point of ``steady``'s load window from the start, settled, then that window
+(:mod:`pmsm_fcs.experiments.pareto`).
 
 References
 ----------
@@ -236,6 +238,18 @@ def _robustness(t_on: float, t_event: float, t_end: float) -> Scenario:
     )
 
 
+def _pareto(settle: float, window: float) -> Scenario:
+    return Scenario(
+        name="pareto",
+        description="1000 rpm at 5 N m from the start, started at that operating point: the "
+        "steady window of the THD-against-switching-frequency study (not in the paper)",
+        speed_rpm=Steps(1000.0),
+        load_nm=Steps(5.0),
+        t_end=settle + window,
+        windows=(Window("load", settle, settle + window),),
+    )
+
+
 def _overcurrent(t_end: float) -> Scenario:
     return Scenario(
         name="overcurrent",
@@ -246,6 +260,14 @@ def _overcurrent(t_end: float) -> Scenario:
     )
 
 
+#: Settling before the window of ``pareto`` [s]. Its runs start at the operating point
+#: (speed and q current of 5 N m; the speed loop's integrator from zero), so what settles
+#: is the integrator taking up the load: measured within 2 rpm of the reference (the hold
+#: band) after 0.04 s for every curve and sample time of the study, and 0.1 s leaves 2.5
+#: times that. The window keeps the length of ``steady``'s (0.4 s; quick 0.15 s): THD50
+#: depends on it (the broadband ripple leaks into the harmonic bins; halving the window
+#: raised THD50 by 7 to 11 % in a test), so the study stays comparable with section 1.
+PARETO_SETTLE_S = 0.1
 #: The full-length scenarios (``reproduce``).
 PRESETS: dict[str, Scenario] = {
     s.name: s
@@ -256,6 +278,7 @@ PRESETS: dict[str, Scenario] = {
         _thd50hz(t_end=1.0, w=0.4),
         _overcurrent(t_end=0.8),
         _robustness(t_on=0.4, t_event=1.0, t_end=1.4),
+        _pareto(settle=PARETO_SETTLE_S, window=0.4),
     )
 }
 #: Shorter versions (``reproduce --quick``, tests): same events, less settling.
@@ -268,6 +291,7 @@ QUICK_PRESETS: dict[str, Scenario] = {
         _thd50hz(t_end=0.45, w=0.2),
         _overcurrent(t_end=0.5),
         _robustness(t_on=0.25, t_event=0.5, t_end=0.65),
+        _pareto(settle=PARETO_SETTLE_S, window=0.15),
     )
 }
 

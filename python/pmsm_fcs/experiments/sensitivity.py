@@ -32,7 +32,7 @@ import numpy as np
 
 from .. import simulation as sim
 from .. import sweep
-from . import ensemble, records, scenarios
+from . import ensemble, records, runs, scenarios
 from . import settings as _settings
 from .ensemble import Member
 from .scenarios import SPEED_BAND_RPM
@@ -81,9 +81,9 @@ def config(point: Point) -> sim.SimConfig:
     )
 
 
-def _member(point: Point, member: Member) -> dict[str, Any]:
+def measure(point: Point, index: int, r: Any) -> dict[str, Any]:
+    """One member's dip, recovery and the speed before the step."""
     s = scenarios.get(SCENARIO, point.quick)
-    r = sweep.simulate(member.apply(config(point)), point.engine)
     e = s.events[0]
     motor = r.metadata["motor"]
     k_t = 1.5 * motor["p"] * motor["psi_f"]
@@ -102,9 +102,8 @@ def _member(point: Point, member: Member) -> dict[str, Any]:
     }
 
 
-def run_point(point: Point) -> dict[str, Any]:
-    """Simulate one point once per member; the ensemble means, ``stats`` and ``settings``."""
-    per = [_member(point, m) for m in point.members]
+def combine(point: Point, per: list[dict[str, Any]]) -> dict[str, Any]:
+    """The ensemble entry of a point: the means, ``stats`` and ``settings``."""
     out, stats = ensemble.combine(per)
     cfg = config(point)
     out.update(
@@ -120,6 +119,24 @@ def run_point(point: Point) -> dict[str, Any]:
     if not out["settled"]:
         out["t_c_s"] = None
     return out
+
+
+def need(point: Point) -> runs.Need:
+    """The ensemble of one point (:mod:`pmsm_fcs.experiments.runs`)."""
+    base = config(point)
+    configs = tuple(m.apply(base) for m in point.members)
+    label = f"{point.loop} alpha=2pi{point.alpha_hz:g}"
+    return runs.Need("sensitivity", label, configs, measure, combine, point)
+
+
+def run_point(point: Point) -> dict[str, Any]:
+    """Simulate one point once per member; the ensemble means, ``stats`` and ``settings``."""
+    return runs.run_need(need(point))
+
+
+def needs(quick: bool, engine: str, members: tuple[Member, ...], seed: int) -> list[runs.Need]:
+    """Every speed loop at every bandwidth of the (quick) grid, as ensembles."""
+    return [need(t.arg) for t in tasks(quick, engine, members, seed)]
 
 
 def tasks(
@@ -178,7 +195,11 @@ __all__ = [
     "KP_RULE",
     "LOOPS",
     "Point",
+    "combine",
     "config",
+    "measure",
+    "need",
+    "needs",
     "point",
     "run_point",
     "summarise",

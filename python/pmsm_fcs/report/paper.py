@@ -47,6 +47,7 @@ from .tables import (
     _table,
     _window_note,
 )
+from .timings import timings_markdown
 
 #: The studies beyond the paper, in report order: (name, the module that writes its text).
 STUDIES = (
@@ -182,7 +183,7 @@ def markdown(
     elapsed: float,
     periods: int,
     studies: Optional[dict[str, Any]] = None,
-    run_info: Optional[dict[str, str]] = None,
+    run_info: Optional[dict[str, Any]] = None,
 ) -> str:
     """The text of report.md (``studies``: the summaries of :data:`STUDIES`, if run, and
     ``ensemble``)."""
@@ -199,6 +200,8 @@ def markdown(
             f"Runs executed by: {run_info['executor']}; closed loop: the "
             f"{run_info['engine']} engine.\n"
         )
+        if run_info.get("timings"):
+            md.append(timings_markdown(run_info["timings"]))
     found = findings(records, quick)
     for name, mod in STUDIES:
         if name in studies:  # the per-fault list of robustness is in its section
