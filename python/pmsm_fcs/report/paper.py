@@ -92,9 +92,18 @@ event of one ensemble of simulated runs, with the keys
   `ensemble` (`n`, `seed`, `theta_e0` and `noise_seeds` per member, `noisy`, `rule`):
   member i is `config` with `theta_e0` and `seed` replaced by entry i
   (`pmsm_fcs.experiments.settings.member_config`), which reruns it bit for bit.
-Other top-level keys: `version`, `quick`, `elapsed_s`, `periods_simulated`, `paper` (the
-paper's numbers), `scenarios` (their definitions), `executor` (what ran the sweep), `engine`
-(`rust` or `python`: the closed loop that simulated), `ensemble` (`n`, `seed`, `rule`,
+Other top-level keys: `version`, `quick`, `elapsed_s`, `periods_simulated` (the control
+periods of the distinct runs behind the results, each counted once, whether simulated now or
+reused from a cache), `paper` (the paper's numbers), `scenarios` (their definitions),
+`executor` (what ran the sweep), `engine` (`rust` or `python`: the closed loop that
+simulated), `timings` (`sections`: per section of the plan (`paper`, `pareto`, `agreement`,
+`robustness`, `sensitivity`) its `ensembles`, how many were `reused` from the cache and how
+many `shared` their runs with an earlier section, the `periods` simulated for it in this
+invocation, `wall_s` and `cpu_s` (seconds of worker time its simulations and measures took;
+several workers overlap in time) and `predicted_s` (the progress bar's predicted work of its
+runs, seconds of one core); `calibration_s` (the progress bar's calibration runs),
+`runs_distinct`, `periods_distinct`, `cache` (its directory, or `null`) and `elapsed_s`),
+`ensemble` (`n`, `seed`, `rule`,
 `interval`, `theta_e0` and `noise_seeds` of the members; a noise seed `null` keeps the
 scenario's own), `files` (the figures written, PNG and SVG), and the studies beyond the
 paper:
