@@ -1,13 +1,15 @@
-"""``pmsm-fcs reproduce`` as a function: run the paper's plan and the studies beyond it as
-one sweep, then write ``results.json``, the figures and ``report.md``.
+"""``pmsm-fcs reproduce`` as a function: run the paper's plan and the studies beyond it as one
+sweep, then write ``results.json``, the figures and ``report.md``.
 
-Every run is one task of one sweep (:mod:`pmsm_fcs.sweep`): local processes by default,
-one process with ``workers=1``, a Dask cluster with ``scheduler="tcp://host:port"``; the
-results do not depend on which. Beyond the paper: THD against switching frequency
-(:mod:`pmsm_fcs.experiments.pareto`), how often IM picks the exact search's vector
-(:mod:`pmsm_fcs.experiments.agreement`), and what degrades under model mismatch and sensor
-faults (:mod:`pmsm_fcs.experiments.robustness`). The text and figures are rendered by
-:mod:`pmsm_fcs.report`; nothing is fitted to the paper.
+The plan (:mod:`pmsm_fcs.experiments.plan`) lists every section's ensembles; each ensemble
+is one task of one sweep (:mod:`pmsm_fcs.sweep`), its members in one batch call, and a run
+two sections need is made once. Local processes by default, one process with ``workers=1``,
+a Dask cluster with ``scheduler="tcp://host:port"``; the results do not depend on which.
+With ``cache``, entries whose complete settings did not change are reused. Beyond the paper:
+THD against switching frequency (:mod:`pmsm_fcs.experiments.pareto`), how often IM picks the
+exact search's vector (:mod:`pmsm_fcs.experiments.agreement`), and what degrades under model
+mismatch and sensor faults (:mod:`pmsm_fcs.experiments.robustness`). The text and figures
+are rendered by :mod:`pmsm_fcs.report`; nothing is fitted to the paper.
 """
 
 from __future__ import annotations
