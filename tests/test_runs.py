@@ -15,7 +15,7 @@ import pytest
 from pmsm_fcs import _core, sweep
 from pmsm_fcs import simulation as sim
 from pmsm_fcs.experiments import cache as cache_mod
-from pmsm_fcs.experiments import ensemble, plan, runs
+from pmsm_fcs.experiments import ensemble, plan, runs, scenarios
 from pmsm_fcs.progress import Remaining
 
 MEASURED: list[str] = []  # which needs were measured in this process (SerialExecutor)
@@ -135,11 +135,19 @@ def test_an_unreadable_cache_entry_is_recomputed(tmp_path):
 def test_calibrated_work_is_periods_times_the_cost_of_the_controller():
     cheap, dear = _config(), _config(strategy="full")
     cost = runs.calibrate([cheap, dear, cheap.replace(theta_e0=0.5)])
-    assert set(cost) == {runs.controller_of(cheap), runs.controller_of(dear)}
+    assert set(cost) == {runs.controller_of(cheap), runs.controller_of(dear), "measure"}
     assert all(v > 0 for v in cost.values())
-    unit = runs.units([_need("s", "x", [cheap, cheap.replace(theta_e0=0.5)])])[0]
-    per = cost[runs.controller_of(cheap)]
-    assert runs.work(unit, cost) == pytest.approx(per * 2 * cheap.n_periods)
+    configs = (cheap, cheap.replace(theta_e0=0.5))
+    need = runs.Need("s", "x", configs, measure, combine, "x", measured=0.25)
+    unit = runs.units([need])[0]
+    per, m = cost[runs.controller_of(cheap)], cost["measure"]
+    assert runs.work(unit, cost) == pytest.approx((per + 0.25 * m) * 2 * cheap.n_periods)
+    s = pareto_scenario()
+    assert runs.measured_fraction(s) == pytest.approx(0.4 / 0.5)
+
+
+def pareto_scenario():
+    return scenarios.get("pareto")
 
 
 def test_the_remaining_time_follows_the_work_not_the_tasks():

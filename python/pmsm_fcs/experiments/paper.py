@@ -248,7 +248,8 @@ def need(job: Job) -> runs.Need:
     base = config(scenarios.get(job.scenario, job.quick), VARIANTS[job.variant], job.ts)
     label = f"{job.scenario} {job.variant} {job.ts * 1e6:g}us"
     configs = tuple(m.apply(base) for m in job.members)
-    return runs.Need("paper", label, configs, measure, combine, job)
+    measured = runs.measured_fraction(scenarios.get(job.scenario, job.quick))
+    return runs.Need("paper", label, configs, measure, combine, job, measured)
 
 
 def measure(job: Job, index: int, r: sim.Results) -> dict[str, Any]:

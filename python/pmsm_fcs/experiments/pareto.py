@@ -8,7 +8,7 @@ compared along their Pareto fronts at common ``f_sw``.
 
 - Operating point: 1000 rpm, 5 N m (the report's section 1), closed speed loop: the
   ``pareto`` scenario, which starts at that operating point and measures in a window as
-  long as ``steady``'s load window after 0.1 s of settling
+  long as ``steady``'s load window after 0.06 s of settling
   (:data:`~pmsm_fcs.experiments.scenarios.PARETO_SETTLE_S` says why that suffices).
 - ``lambda_sw = c * di_1`` with ``di_1 = (2/3) Vdc Ts / min(Ld, Lq)``, the largest current
   change one active vector makes in one period: the penalty of a leg transition is then the
@@ -101,7 +101,8 @@ def need(point: Point) -> runs.Need:
     base = _config(point)
     label = f"{point.curve.key} ts={point.ts * 1e6:g}us c={point.c:g}"
     configs = tuple(m.apply(base) for m in point.members)
-    return runs.Need("pareto", label, configs, measure, combine, point)
+    measured = runs.measured_fraction(scenarios.get(SCENARIO, point.quick))
+    return runs.Need("pareto", label, configs, measure, combine, point, measured)
 
 
 def combine(point: Point, per: list[dict[str, Any]]) -> dict[str, Any]:
@@ -178,18 +179,20 @@ def measure(point: Point, index: int, run: Any) -> dict[str, Any]:
     if abs(dev) > HOLD_RPM:
         out["reason"] = f"mean speed {dev:+.0f} rpm off the reference"
         return out
-    m = records.window_metrics(r, s.load_at(w.t0), motor.p, spreads)
+    m = records.window_metrics(r, s.load_at(w.t0), motor.p, spreads=False)
     if not all(m["thd_valid"].values()):
         out["reason"] = "THD not valid: " + m["thd_reason"]["a"]
         return out
+    sub = records.spread(r.i_a, 1.0 / r.ts, m["f1_hz"]) if spreads else None
     out.update(
         thd50=records.mean_abc(m["thd50"]),
         td=records.mean_abc(m["td"]),
         holds=True,
         i_q_rms_error_a=m["i_q_rms_error_a"],
         torque_ripple_std_nm=m["torque_ripple_std_nm"],
-        # Scatter over disjoint sub-windows (phase a), relative: the resolution of a comparison.
-        scatter={k: _rel_std(m[k + "_spread"]["a"]) if spreads else None for k in MEASURES},
+        # Scatter over disjoint sub-windows (phase a; of member 0, the others' would not be
+        # used), relative: the resolution of a comparison.
+        scatter={k: _rel_std(sub[k]) if sub else None for k in MEASURES},
     )
     return out
 

@@ -49,16 +49,6 @@ SECTIONS: tuple[Section, ...] = (
 )
 
 
-def _calibration_measure(r: Any) -> Any:
-    """What measuring a member costs per period, timed on a calibration run: the THD of the
-    three phase currents (the dearest metric) over the whole run, at a fundamental of 100
-    samples per period (a short run from rest has no steady fundamental of its own)."""
-    from ..analysis import metrics
-
-    fs = 1.0 / r.ts
-    return [metrics.thd(getattr(r, "i_" + ph), fs, fs / 100.0) for ph in "abc"]
-
-
 def execute(
     quick: bool,
     members: tuple[ensemble.Member, ...],
@@ -89,7 +79,7 @@ def execute(
             todo.append(need)
     t0 = time.perf_counter()
     units = runs.units(todo, threads)
-    cost = runs.calibrate([u.configs[0] for u in units], _calibration_measure) if units else {}
+    cost = runs.calibrate([u.configs[0] for u in units]) if units else {}
     calibration_s = time.perf_counter() - t0
     tasks = [sweep.Task(runs.run_unit, u, runs.work(u, cost), u.label) for u in units]
     for u, task in zip(units, tasks):

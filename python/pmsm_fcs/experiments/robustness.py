@@ -139,8 +139,9 @@ def need(case: Case) -> runs.Need:
     """The ensemble of one case (:mod:`pmsm_fcs.experiments.runs`)."""
     base = config(case)
     configs = tuple(m.apply(base) for m in case.members)
+    measured = runs.measured_fraction(scenarios.get("robustness", case.quick))
     return runs.Need("robustness", f"{case.controller} {case.fault}", configs, measure,
-                     combine, case)  # fmt: skip
+                     combine, case, measured)  # fmt: skip
 
 
 def measure(case: Case, index: int, r: Any) -> dict[str, Any]:

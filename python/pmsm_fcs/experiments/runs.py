@@ -17,8 +17,8 @@ each section's measures took (:func:`run_unit`), for ``results.json``'s ``timing
 
 The work of a unit (the progress bar's step) is its periods times the measured cost of a
 period of its controller (:func:`calibrate`: a short run of each distinct controller,
-measured once at the start), plus the cost of measuring the members (per logged period,
-measured on the same short runs).
+measured once at the start), plus the periods its needs measure (their windows) times the
+measured cost of measuring one (the THD of three phases, timed once on a long signal).
 """
 
 from __future__ import annotations
@@ -32,8 +32,9 @@ from typing import Any, Callable, Optional
 
 #: Logged periods per batch call (about 140 bytes each: 150 MB of arrays at most).
 MAX_BATCH_PERIODS = 1_000_000
-#: Periods of the calibration run of each controller.
+#: Periods of the calibration run of each controller, and samples of the measure's.
 CALIBRATION_PERIODS = 600
+CALIBRATION_SAMPLES = 20_000
 
 
 @dataclass(frozen=True)
@@ -50,6 +51,9 @@ class Need:
     measure: Callable[[Any, int, Any], Any]
     combine: Callable[[Any, list[Any]], Any]
     arg: Any
+    #: The fraction of each member's periods its measure reads (its windows), for the
+    #: predicted work of measuring (:func:`work`).
+    measured: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -183,35 +187,53 @@ def controller_of(config: Any) -> tuple[Any, ...]:
     return tuple(repr(getattr(config, name)) for name in SHARED)
 
 
-def calibrate(configs: Sequence[Any], measure: Optional[Callable[[Any], Any]] = None
-              ) -> dict[tuple[Any, ...], float]:  # fmt: skip
-    """Seconds per period of each distinct controller among ``configs``: one run of
-    :data:`CALIBRATION_PERIODS` periods each (of the first configuration that has it), plus
-    ``measure(results)``'s seconds per period, timed on the first run only."""
+def measured_fraction(scenario: Any) -> float:
+    """The share of a run of ``scenario`` inside its steady windows, where the records take
+    the THD (the dearest measure; the load events' metrics are cheap), at most 1."""
+    return min(1.0, sum(w.t1 - w.t0 for w in scenario.windows) / scenario.t_end)
+
+
+def calibrate(configs: Sequence[Any]) -> dict[Any, float]:
+    """Seconds per period of each distinct controller among ``configs`` (one run of
+    :data:`CALIBRATION_PERIODS` periods each, of the first configuration that has it), and
+    under the key ``"measure"`` the seconds per measured period: the THD of three phases
+    (the dearest metric) over a signal of :data:`CALIBRATION_SAMPLES` samples."""
+    import numpy as np
+
+    from ..analysis import metrics
     from ..simulation import run_batch
 
-    cost: dict[tuple[Any, ...], float] = {}
-    per_measure = 0.0
+    def seconds(config: Any, periods: int) -> float:
+        t0 = time.perf_counter()
+        run_batch([config.replace(t_end=periods * config.ts)], threads=1)
+        return time.perf_counter() - t0
+
+    cost: dict[Any, float] = {}
+    # A call has a fixed part (profiles sampled, arrays made): timed once on a run of 10
+    # periods (best of 3) and taken off, so that the cost is the marginal one of a period.
+    fixed = min(seconds(configs[0], 10) for _ in range(3)) if configs else 0.0
     for c in configs:
         kind = controller_of(c)
-        if kind in cost:
-            continue
-        short = c.replace(t_end=CALIBRATION_PERIODS * c.ts)
-        t0 = time.perf_counter()
-        r = run_batch([short], threads=1)[0]
-        cost[kind] = (time.perf_counter() - t0) / max(1, len(r))
-        if measure is not None and not per_measure:
-            t0 = time.perf_counter()
-            measure(r)
-            per_measure = (time.perf_counter() - t0) / max(1, len(r))
-    return {k: v + per_measure for k, v in cost.items()}
+        if kind not in cost:
+            spent = seconds(c, CALIBRATION_PERIODS) - fixed
+            cost[kind] = max(spent, 0.0) / CALIBRATION_PERIODS
+    k = np.arange(CALIBRATION_SAMPLES)
+    rng = np.random.default_rng(0)
+    t0 = time.perf_counter()
+    for phase in range(3):
+        x = np.sin(2 * np.pi * k / 300.0 + phase) + 0.05 * rng.standard_normal(k.size)
+        metrics.thd(x, 3e4, 100.0)
+    cost["measure"] = (time.perf_counter() - t0) / CALIBRATION_SAMPLES
+    return cost
 
 
-def work(unit: Unit, cost: dict[tuple[Any, ...], float]) -> float:
-    """The predicted seconds (one core) of ``unit``: periods times the cost per period of
-    its controller (:func:`calibrate`), once per need that measures it."""
+def work(unit: Unit, cost: dict[Any, float]) -> float:
+    """The predicted seconds (one core) of ``unit``: its periods times the cost per period
+    of its controller, plus each need's measured periods times the cost of measuring one
+    (:func:`calibrate`)."""
     per = cost.get(controller_of(unit.configs[0]), 0.0)
-    return per * unit.periods
+    measured = sum(n.measured * sum(c.n_periods for c in n.configs) for n, _ in unit.uses)
+    return per * unit.periods + cost.get("measure", 0.0) * measured
 
 
 __all__ = [
@@ -220,6 +242,7 @@ __all__ = [
     "Need",
     "Unit",
     "calibrate",
+    "measured_fraction",
     "controller_of",
     "need_key",
     "run_key",

@@ -262,12 +262,14 @@ def _overcurrent(t_end: float) -> Scenario:
 
 #: Settling before the window of ``pareto`` [s]. Its runs start at the operating point
 #: (speed and q current of 5 N m; the speed loop's integrator from zero), so what settles
-#: is the integrator taking up the load: measured within 2 rpm of the reference (the hold
-#: band) after 0.04 s for every curve and sample time of the study, and 0.1 s leaves 2.5
-#: times that. The window keeps the length of ``steady``'s (0.4 s; quick 0.15 s): THD50
-#: depends on it (the broadband ripple leaks into the harmonic bins; halving the window
-#: raised THD50 by 7 to 11 % in a test), so the study stays comparable with section 1.
-PARETO_SETTLE_S = 0.1
+#: is the integrator taking up the load. Measured (every curve of the study at Ts = 10 and
+#: 80 us, c = 0 and 0.8, 4 members): back within the 2 rpm hold band after at most 0.041 s,
+#: and within 0.5 rpm after 0.051 s at 10 us (at longer Ts the ripple itself is wider);
+#: 0.06 s covers both. The window keeps the length of ``steady``'s (0.4 s; quick 0.15 s):
+#: THD50 depends on it (the broadband ripple leaks into the harmonic bins; halving the
+#: window raised THD50 by 7 to 11 % in a test), so the study stays comparable with the
+#: report's section 1.
+PARETO_SETTLE_S = 0.06
 #: The full-length scenarios (``reproduce``).
 PRESETS: dict[str, Scenario] = {
     s.name: s

@@ -126,7 +126,8 @@ def need(point: Point) -> runs.Need:
     base = config(point)
     configs = tuple(m.apply(base) for m in point.members)
     label = f"{point.loop} alpha=2pi{point.alpha_hz:g}"
-    return runs.Need("sensitivity", label, configs, measure, combine, point)
+    # Its measure reads the load event (no THD): little next to the simulation.
+    return runs.Need("sensitivity", label, configs, measure, combine, point, 0.0)
 
 
 def run_point(point: Point) -> dict[str, Any]:

@@ -144,7 +144,7 @@ def markdown(summary: dict[str, Any], figure: Optional[str]) -> list[str]:
         f"{', '.join(f'{c:g}' for c in grid['c'])}, where di_1 = (2/3) Vdc Ts / L is the current "
         "change of one active vector in one period (so the weight is the same fraction of the "
         "ripple at every Ts). Operating point: section 1's (1000 rpm, 5 N m), in a window as "
-        "long as section 1's, after 0.1 s of settling from a start at that operating point "
+        "long as section 1's, after 0.06 s of settling from a start at that operating point "
         "(the `pareto` scenario; the speed is back within the hold band after 0.04 s). A point "
         f"counts if its mean speed in the window is within {summary['hold_rpm']:g} rpm of the "
         "reference (a steady window) and every phase has a valid THD. The ESO curve uses the "
