@@ -143,7 +143,7 @@ def test_calibrated_work_is_periods_times_the_cost_of_the_controller():
     per, m = cost[runs.controller_of(cheap)], cost["measure"]
     assert runs.work(unit, cost) == pytest.approx((per + 0.25 * m) * 2 * cheap.n_periods)
     s = pareto_scenario()
-    assert runs.measured_fraction(s) == pytest.approx(0.4 / 0.5)
+    assert runs.measured_fraction(s) == pytest.approx(0.4 / (0.4 + scenarios.PARETO_SETTLE_S))
 
 
 def pareto_scenario():

@@ -215,8 +215,9 @@ def calibrate(configs: Sequence[Any]) -> dict[Any, float]:
     for c in configs:
         kind = controller_of(c)
         if kind not in cost:
-            spent = seconds(c, CALIBRATION_PERIODS) - fixed
-            cost[kind] = max(spent, 0.0) / CALIBRATION_PERIODS
+            spent = seconds(c, CALIBRATION_PERIODS)
+            # Never below half the whole: timing noise must not make a controller free.
+            cost[kind] = max(spent - fixed, 0.5 * spent) / CALIBRATION_PERIODS
     k = np.arange(CALIBRATION_SAMPLES)
     rng = np.random.default_rng(0)
     t0 = time.perf_counter()
