@@ -21,6 +21,17 @@ sensor-fault studies (:mod:`pmsm_fcs.experiments.robustness`). Nor is ``pareto``
 operating point of ``steady``'s load window from the start, settled, then that window
 (:mod:`pmsm_fcs.experiments.pareto`).
 
+Settling and windows, and what each length is for (full presets; ``reproduce`` reads the
+times of every run from ``timings``): a start from rest reaches 1000 rpm at the current
+limit in about 0.15 s, so each first window or step comes at 0.2 to 0.5 s. Steady windows
+are 0.4 s wherever a THD50 is compared (THD50 depends on the window length, see the
+report's section 1; ``steady``'s zero-load window is 0.2 s: no THD there, only ripple).
+After a 5 N m step, ``steady`` and ``robustness`` wait 0.6 s before their window and the
+load events are followed for 1.2 s (0.6 s in ``robustness``): the paper's ESO gains put an
+observer pole at -3.3 1/s (a 0.3 s time constant), and the report shows whether that row
+has settled within this span, so these spans are part of the findings and are kept.
+``pareto`` (not from rest, no step) settles 0.06 s: :data:`PARETO_SETTLE_S`.
+
 References
 ----------
 Paper Sect. 4 (Fig. 4, 5, Table 2) and Sect. 5 (Fig. 8, Tables 3 and 4); spec §9.
