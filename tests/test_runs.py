@@ -176,18 +176,23 @@ def test_the_remaining_time_follows_the_work_not_the_tasks():
         est.update(float("nan"), 1.0)
 
 
-def _quick_task(x):
-    return x * 2
+def _quick_task(flag):
+    open(flag, "w").close()  # tell the other task that this one is done
+    return 42
 
 
-def _killed_task(x):
-    time.sleep(1.0)  # let the other worker finish first
+def _killed_task(flag):
+    deadline = time.monotonic() + 120
+    while not os.path.exists(flag) and time.monotonic() < deadline:
+        time.sleep(0.05)  # let the other worker finish first, however loaded the machine
+    time.sleep(2.0)  # and hand its result back
     os.kill(os.getpid(), signal.SIGKILL)
 
 
-def test_a_killed_worker_names_its_task_and_signal_and_keeps_what_finished():
-    tasks = [sweep.Task(_quick_task, 21, cost=2.0, label="fine"),
-             sweep.Task(_killed_task, 0, cost=1.0, label="doomed run")]  # fmt: skip
+def test_a_killed_worker_names_its_task_and_signal_and_keeps_what_finished(tmp_path):
+    flag = str(tmp_path / "fine-done")
+    tasks = [sweep.Task(_quick_task, flag, cost=2.0, label="fine"),
+             sweep.Task(_killed_task, flag, cost=1.0, label="doomed run")]  # fmt: skip
     with sweep.ProcessExecutor(2) as ex:
         with pytest.raises(sweep.WorkerDied) as info:
             sweep.run(tasks, ex, progress=False)

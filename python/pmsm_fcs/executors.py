@@ -201,6 +201,8 @@ class ProcessExecutor(Executor):
                 initializer=_worker_init,
                 initargs=(self._started,),
             )
+        while not self._started.empty():  # reports of an earlier sweep on this pool
+            self._started.get()
         # The pool starts its processes on the first submissions: inside the environment.
         with _worker_environment():
             futures = {self._pool.submit(_call_reporting, i, tasks[i]): i for i in _order(tasks)}
