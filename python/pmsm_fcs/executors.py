@@ -237,12 +237,11 @@ class ProcessExecutor(Executor):
         # SIGTERM (the pool terminates the others once one has died).
         culprits = [(i, pid) for i, pid in running if procs.get(pid) is not None
                     and procs[pid].exitcode != -signal.SIGTERM] or running  # fmt: skip
-        return WorkerDied(
-            [(tasks[i].label or tasks[i].fn.__name__, pid, ends.get(pid, "unknown"))
-             for i, pid in culprits],
-            finished,
-            len(tasks),
-        )  # fmt: skip
+        died = [(tasks[i].label or tasks[i].fn.__name__, pid, ends.get(pid, "unknown"))
+                for i, pid in culprits]  # fmt: skip
+        if not died:  # a worker that ended before it started a task (e.g. at its start-up)
+            died = [("(none started)", pid, how) for pid, how in ends.items()]
+        return WorkerDied(died, finished, len(tasks))
 
     def close(self) -> None:
         if self._pool is not None:
