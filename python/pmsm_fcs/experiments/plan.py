@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
 from .. import sweep
+from ..executors import _one_blas_thread
 from . import agreement, ensemble, paper, pareto, robustness, runs, sensitivity
 from .cache import Cache, identity
 
@@ -79,7 +80,10 @@ def execute(
             todo.append(need)
     t0 = time.perf_counter()
     units = runs.units(todo, threads)
-    cost = runs.calibrate([u.configs[0] for u in units]) if units else {}
+    # Timed as the workers run: the numeric libraries on one thread (a multi-threaded BLAS on
+    # a busy machine made the THD 27 times slower in this process than in a worker).
+    with _one_blas_thread():
+        cost = runs.calibrate([u.configs[0] for u in units]) if units else {}
     calibration_s = time.perf_counter() - t0
     tasks = [sweep.Task(runs.run_unit, u, runs.work(u, cost), u.label) for u in units]
     for u, task in zip(units, tasks):
