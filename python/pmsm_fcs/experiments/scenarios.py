@@ -17,7 +17,20 @@ The load of ``thd50hz`` is 2 N m, the load step of the paper's experiment (Table
 state its load). ``overcurrent`` is not in the paper: its speed steps ask for far more
 than ``i_max`` (robustness). ``robustness`` is not in the paper either: one load
 step (its dip) followed by a steady window under load, the run of the model-mismatch and
-sensor-fault studies (:mod:`pmsm_fcs.experiments.robustness`).
+sensor-fault studies (:mod:`pmsm_fcs.experiments.robustness`). Nor is ``pareto``: the
+operating point of ``steady``'s load window from the start, settled, then that window
+(:mod:`pmsm_fcs.experiments.pareto`).
+
+Settling and windows, and what each length is for (full presets; ``reproduce`` reads the
+times of every run from ``timings``): a start from rest reaches 1000 rpm at the current
+limit in about 0.15 s, so each first window or step comes at 0.2 to 0.5 s. Steady windows
+are 0.4 s wherever a THD50 is compared (THD50 depends on the window length, see the
+report's section 1; ``steady``'s zero-load window is 0.2 s: no THD there, only ripple).
+After a 5 N m step, ``steady`` and ``robustness`` wait 0.6 s before their window and the
+load events are followed for 1.2 s (0.6 s in ``robustness``): the paper's ESO gains put an
+observer pole at -3.3 1/s (a 0.3 s time constant), and the report shows whether that row
+has settled within this span, so these spans are part of the findings and are kept.
+``pareto`` (not from rest, no step) settles 0.06 s: :data:`PARETO_SETTLE_S`.
 
 References
 ----------
@@ -236,6 +249,18 @@ def _robustness(t_on: float, t_event: float, t_end: float) -> Scenario:
     )
 
 
+def _pareto(settle: float, window: float) -> Scenario:
+    return Scenario(
+        name="pareto",
+        description="1000 rpm at 5 N m from the start, started at that operating point: the "
+        "steady window of the THD-against-switching-frequency study (not in the paper)",
+        speed_rpm=Steps(1000.0),
+        load_nm=Steps(5.0),
+        t_end=settle + window,
+        windows=(Window("load", settle, settle + window),),
+    )
+
+
 def _overcurrent(t_end: float) -> Scenario:
     return Scenario(
         name="overcurrent",
@@ -246,6 +271,16 @@ def _overcurrent(t_end: float) -> Scenario:
     )
 
 
+#: Settling before the window of ``pareto`` [s]. Its runs start at the operating point
+#: (speed and q current of 5 N m; the speed loop's integrator from zero), so what settles
+#: is the integrator taking up the load. Measured (every curve of the study at Ts = 10 and
+#: 80 us, c = 0 and 0.8, 4 members): back within the 2 rpm hold band after at most 0.041 s,
+#: and within 0.5 rpm after 0.051 s at 10 us (at longer Ts the ripple itself is wider);
+#: 0.06 s covers both. The window keeps the length of ``steady``'s (0.4 s; quick 0.15 s):
+#: THD50 depends on it (the broadband ripple leaks into the harmonic bins; halving the
+#: window raised THD50 by 7 to 11 % in a test), so the study stays comparable with the
+#: report's section 1.
+PARETO_SETTLE_S = 0.06
 #: The full-length scenarios (``reproduce``).
 PRESETS: dict[str, Scenario] = {
     s.name: s
@@ -256,6 +291,7 @@ PRESETS: dict[str, Scenario] = {
         _thd50hz(t_end=1.0, w=0.4),
         _overcurrent(t_end=0.8),
         _robustness(t_on=0.4, t_event=1.0, t_end=1.4),
+        _pareto(settle=PARETO_SETTLE_S, window=0.4),
     )
 }
 #: Shorter versions (``reproduce --quick``, tests): same events, less settling.
@@ -268,6 +304,7 @@ QUICK_PRESETS: dict[str, Scenario] = {
         _thd50hz(t_end=0.45, w=0.2),
         _overcurrent(t_end=0.5),
         _robustness(t_on=0.25, t_event=0.5, t_end=0.65),
+        _pareto(settle=PARETO_SETTLE_S, window=0.15),
     )
 }
 
