@@ -9,7 +9,7 @@ from typing import Any, Optional
 
 from .. import _core
 from ..errors import ParameterError
-from .parts import MOTOR_FIELD, check_motor, check_positive
+from .checks import MOTOR_FIELD, check_motor, check_positive
 
 #: The modulated strategies and the options only they take.
 MODULATED_STRATEGIES = tuple(_core.MODULATED_STRATEGIES)

@@ -92,3 +92,9 @@ pub fn fine_currents<'py>(
         .map_err(|e| sim_err(e, None))?;
     Ok(PyArray1::from_vec(py, out.into_iter().flatten().collect()))
 }
+
+/// Adds `fine_currents` to the module (its own registration, so that `sim` does not use
+/// this module, which uses `sim`'s plant specification).
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(fine_currents, m)?)
+}

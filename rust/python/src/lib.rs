@@ -31,6 +31,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<speed::SpeedPi>()?;
     m.add_class::<speed::Eso>()?;
     sim::register(m)?;
+    fine::register(m)?;
     timing::register(m)?;
     simd::register(m)?;
     envs::register(m)?;

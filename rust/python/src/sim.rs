@@ -480,6 +480,5 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mtpa_i_d, m)?)?;
     m.add_class::<crate::plant::Plant>()?;
     m.add_function(wrap_pyfunction!(simulate_closed_loop, m)?)?;
-    m.add_function(wrap_pyfunction!(crate::fine::fine_currents, m)?)?;
     Ok(())
 }
