@@ -54,9 +54,7 @@ def print_run(args: Any, cfg: Any, scenario: Optional[Any], r: Any, wall: float)
     horizon = getattr(ctrl, "horizon", None)  # a modulated controller has its modulator
     speed_loop = cfg.speed_loop
     name = f"{args.strategy}-{horizon}" if horizon else f"{args.strategy} + {cfg.modulator}"
-    label = f"{name}, {speed_loop}" + (
-        f" ({args.eso_gains})" * (speed_loop == "eso")
-    )
+    label = f"{name}, {speed_loop}" + (f" ({args.eso_gains})" * (speed_loop == "eso"))
     if scenario is not None:
         print(f"{scenario.name}: {scenario.description}")
     else:
