@@ -5,11 +5,15 @@ mod args;
 mod batch;
 mod controller;
 mod envs;
+mod current;
 mod errors;
+mod fine;
+mod modulated;
 mod params;
 mod plant;
 mod signals;
 mod sim;
+mod sim_outputs;
 mod simd;
 mod speed;
 mod timing;
@@ -30,5 +34,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     timing::register(m)?;
     simd::register(m)?;
     envs::register(m)?;
+    modulated::register(m)?;
     Ok(())
 }
