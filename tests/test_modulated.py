@@ -32,7 +32,9 @@ def bits(x):
 
 @settings(max_examples=300, deadline=None)
 @given(motors(), sample_times, strategies_, modulators, limits, bandwidths, gains, steps)
-def test_rust_equals_the_reference_bit_for_bit(motor, ts, strategy, modulator, limit, f_c, kpki, seq):
+def test_rust_equals_the_reference_bit_for_bit(
+    motor, ts, strategy, modulator, limit, f_c, kpki, seq
+):
     kw = dict(
         ts=ts, strategy=strategy, modulator=modulator, current_bandwidth=f_c, voltage_limit=limit
     )
@@ -49,6 +51,27 @@ def test_rust_equals_the_reference_bit_for_bit(motor, ts, strategy, modulator, l
         assert a.limited == b.limited
         assert bits(rust.integral) == bits(ref.integral)
         assert all(0.0 <= d <= 1.0 for d in a.duty)
+
+
+huge = st.sampled_from([1e300, -1e300, 1e154, -1e160, 1.7e308, 5e-324])
+extreme_steps = st.lists(
+    st.tuples(*(st.one_of(v, huge) for v in (currents, currents, angles, speeds))),
+    min_size=1,
+    max_size=8,
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(strategies_, modulators, extreme_steps)
+def test_extreme_inputs_agree_and_apply_no_voltage_on_overflow(strategy, modulator, seq):
+    motor = pf.MotorParams.paper()
+    rust = pf.ModulatedController(motor, ts=1e-4, strategy=strategy, modulator=modulator)
+    ref = reference.ModulatedController(motor, ts=1e-4, strategy=strategy, modulator=modulator)
+    for i_d, i_q, theta_e, w_e in seq:
+        m = (i_d, i_q, theta_e, w_e, 0.0, 4.0)
+        a, b = rust.step(*m), ref.step(*m)
+        assert (bits(a.duty), bits(a.u_dq), a.limited) == (bits(b.duty), bits(b.u_dq), b.limited)
+        assert all(0.0 <= d <= 1.0 for d in a.duty) and all(math.isfinite(u) for u in a.u_ab)
 
 
 voltages = st.floats(-800.0, 800.0, allow_nan=False)
@@ -113,3 +136,32 @@ def test_a_non_finite_measurement_is_an_error_and_changes_nothing():
         with pytest.raises(ParameterError, match=r"^w_e = "):
             c.step(0.0, 1.0, 0.0, math.inf, 0.0, 2.0)
         assert c.integral == before
+
+
+def test_bench_times_foc_and_deadbeat_beside_the_fcs_strategies():
+    import numpy as np
+
+    from pmsm_fcs.bench.measure import measure
+    from pmsm_fcs.bench.spec import DEFAULT_STRATEGIES, parse_spec
+    from pmsm_fcs.bench.states import STATE_FIELDS
+
+    assert {"foc", "deadbeat"} <= set(DEFAULT_STRATEGIES)
+    n = 50
+    k = np.arange(n, dtype=np.float64)
+    states = {
+        "i_d": 0.01 * np.sin(k),
+        "i_q": 4.0 + 0.1 * np.cos(k),
+        "theta_e": 0.0126 * k,
+        "w_e": np.full(n, 418.9),
+        "i_d_ref": np.zeros(n),
+        "i_q_ref": np.full(n, 4.76),
+        "applied": np.zeros(n, dtype=np.uint8),
+    }
+    args = list(zip(*(states[f].tolist() for f in STATE_FIELDS)))
+    for name in ("foc", "deadbeat", "single"):
+        spec = parse_spec(name)
+        assert spec.name == name
+        row = measure(spec, states, args, 30e3, 200, 100, 20, 0.5, 0.0)
+        assert row["core"]["decisions"] == 200 and row["reference"]["calls"] == 20
+        evaluations = row["core"]["evaluations"]["total_mean"]
+        assert (evaluations == 0) == (name != "single")
