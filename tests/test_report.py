@@ -507,6 +507,8 @@ def test_quick_results_equal_the_recorded_fixture(quick1):
     doc = copy.deepcopy(quick1[1])
     added = sum(p["periods"] for p in doc["sensitivity"]["points"])
     added += sum(p["periods"] for p in doc["pareto"]["points"] if p["curve"] in pareto.L2_KEYS)
+    added += sum(p["periods"] for p in doc["yardstick"]["foc"])
+    added += sum(p["periods"] for p in doc["regime"]["points"])
     assert added > 0
     assert doc.pop("periods_simulated") == expected.pop("periods_simulated") + added
     differ = list(_fixture_mismatches(expected, doc))
@@ -663,3 +665,72 @@ def test_the_one_run_figures_of_earlier_versions_still_draw(tmp_path):
     for name in "abc":
         assert (tmp_path / f"{name}.png").read_bytes()[:8] == PNG_MAGIC
         assert "<svg" in (tmp_path / f"{name}.svg").read_text()
+
+
+def _rule_holds(values):
+    """Every FCS cell's verdict follows the report's rule from its Welch interval (claim:
+    lower than FOC + SVPWM)."""
+    for key, v in values.items():
+        if key == "foc_svpwm" or v is None:
+            continue
+        ci = v["diff_ci95"]
+        if ci is None:
+            assert v["verdict"] == "not resolved", (key, v)
+        else:
+            want = "reproduces" if ci[1] < 0 else "does not reproduce" if ci[0] > 0 else None
+            assert v["verdict"] == (want or "not resolved"), (key, v)
+            assert ci[0] <= v["diff"] <= ci[1]
+
+
+def _lowest_is_lowest(cmp):
+    have = {k: v["mean"] for k, v in cmp["values"].items() if v and v.get("mean") is not None}
+    if have:
+        assert cmp["best"] == min(have, key=have.get)
+        if len(have) > 1:
+            assert cmp["margin"] >= 0.0 and cmp["second"] in have
+
+
+@pytest.mark.slow
+def test_the_yardstick_and_the_regime_map_sections(quick):
+    """Issue 19 items 4-5 in the quick run: the sections, their figures, the keys of
+    results.json, FOC + SVPWM at its carrier, and the verdicts by the rule."""
+    from pmsm_fcs.experiments import regime, yardstick
+
+    out, doc, md = quick
+    assert "## 11. Against FOC + SVPWM" in md and "## 12. The regime map" in md
+    for name in ("yardstick", "regime"):
+        assert f"]({name}.png)" in md and {f"{name}.png", f"{name}.svg"} <= set(doc["files"])
+        assert (out / f"{name}.png").read_bytes()[:8] == PNG_MAGIC
+        assert doc["timings"]["sections"][name]["periods"] > 0
+    ys = doc["yardstick"]
+    assert {"foc", "points", "fronts", "equal_fsw", "claim", "carriers_hz", "curves",
+            "labels", "settings"} <= set(ys)  # fmt: skip
+    assert [e["carrier_hz"] for e in ys["foc"]] == list(yardstick.CARRIERS_HZ_QUICK)
+    for e in ys["foc"]:  # closed speed loop at 1000 rpm, 5 N m: every leg at the carrier
+        assert e["holds"] and e["n"] == ensemble.QUICK_N
+        assert abs(e["f_sw_hz"] - e["carrier_hz"]) < 0.01 * e["carrier_hz"], e
+        assert 0.0 < e["thd50"] < e["td"] and e["td_sampled"] < e["td"]
+    assert set(ys["curves"]) <= set(yardstick.FCS_CURVES) and "single" in ys["curves"]
+    # The FCS points are the Pareto study's runs, read with their continuous figures.
+    pa = {(p["curve"], p["ts"], p["c"]): p for p in doc["pareto"]["points"]}
+    for k, pts in ys["points"].items():
+        for p in pts:
+            assert p["td"] == (pa[k, p["ts"], p["c"]]["td_continuous"] if p["holds"] else None)
+    judged = 0
+    for r in ys["equal_fsw"]:
+        for m in ("thd50", "td"):
+            _rule_holds(r[m]["values"])
+            _lowest_is_lowest(r[m])
+            judged += sum(v.get("diff_ci95") is not None for v in r[m]["values"].values() if v)
+    assert judged > 0
+    rg = doc["regime"]
+    assert {"points", "speeds", "claim", "long", "pulses", "speeds_rpm", "grid"} <= set(rg)
+    assert [s["speed_rpm"] for s in rg["speeds"]] == list(regime.SPEEDS_RPM_QUICK)
+    for sp in rg["speeds"]:
+        assert [r["target"] for r in sp["rows"]] == list(regime.PULSES_QUICK)
+        for r in sp["rows"]:
+            assert r["pulse_number"] == pytest.approx(r["target"], rel=0.01)
+            for m in ("thd50", "td"):
+                _rule_holds(r[m]["values"])
+                _lowest_is_lowest(r[m])
+        assert sp["long_wins_up_to_pulse_number"] == regime._holds_below(sp["rows"])

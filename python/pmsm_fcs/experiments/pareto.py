@@ -187,6 +187,9 @@ def measure(point: Point, index: int, run: Any) -> dict[str, Any]:
     out.update(
         thd50=records.mean_abc(m["thd50"]),
         td=records.mean_abc(m["td"]),
+        # The current between the samples (the yardstick against FOC + SVPWM reads these).
+        thd50_continuous=records.mean_abc(m["thd50_continuous"]),
+        td_continuous=records.mean_abc(m["td_continuous"]),
         holds=True,
         i_q_rms_error_a=m["i_q_rms_error_a"],
         torque_ripple_std_nm=m["torque_ripple_std_nm"],

@@ -2,8 +2,9 @@
 every section's ensembles as one sweep, each distinct run once, with the cache.
 
 A section is a name, a ``needs(quick, engine, members, seed)`` that lists its ensembles
-(:class:`pmsm_fcs.experiments.runs.Need`) and a ``summarise(entries, quick)`` that turns
-its entries into what ``results.json`` holds under its name. :data:`SECTIONS` is the
+(:class:`pmsm_fcs.experiments.runs.Need`) and a ``summarise(entries, quick, *used)`` that
+turns its entries (and the summaries of the earlier sections it ``uses``) into what
+``results.json`` holds under its name. :data:`SECTIONS` is the
 registry; a new section (say, a comparison against FOC + SVPWM) is one more
 :class:`Section` there, with its module beside the others, and a report text in
 :mod:`pmsm_fcs.report`.
@@ -26,7 +27,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Optional
 
 from .. import sweep
-from . import agreement, ensemble, paper, pareto, robustness, runs, sensitivity
+from . import agreement, ensemble, paper, pareto, regime, robustness, runs, sensitivity, yardstick
 from .cache import Cache, identity
 
 
@@ -36,7 +37,10 @@ class Section:
 
     name: str
     needs: Callable[[bool, str, tuple[ensemble.Member, ...], int], list[runs.Need]]
-    summarise: Callable[[Sequence[Any], bool], Any]
+    summarise: Callable[..., Any]
+    #: Earlier sections whose summaries ``summarise`` also takes, in this order (the
+    #: yardstick reads the Pareto study's FCS points instead of running them again).
+    uses: tuple[str, ...] = ()
 
 
 #: The sections in report order: the paper's runs, then the studies beyond the paper.
@@ -46,6 +50,8 @@ SECTIONS: tuple[Section, ...] = (
     Section("agreement", agreement.needs, agreement.summarise),
     Section("robustness", robustness.needs, robustness.summarise),
     Section("sensitivity", sensitivity.needs, sensitivity.summarise),
+    Section("yardstick", yardstick.needs, yardstick.summarise, ("pareto",)),
+    Section("regime", regime.needs, regime.summarise),
 )
 
 

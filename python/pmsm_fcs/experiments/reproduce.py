@@ -21,7 +21,17 @@ from typing import Any, Optional
 
 from .. import outputs, sweep
 from ..errors import ParameterError
-from . import agreement, ensemble, pareto, plan, robustness, scenarios, sensitivity
+from . import (
+    agreement,
+    ensemble,
+    pareto,
+    plan,
+    regime,
+    robustness,
+    scenarios,
+    sensitivity,
+    yardstick,
+)
 from .cache import Cache
 from .paper import PAPER, SAMPLE_TIMES, VARIANTS, sweep_rows, sweep_series
 
@@ -31,9 +41,11 @@ STUDIES = (
     ("agreement", agreement),
     ("robustness", robustness),
     ("sensitivity", sensitivity),
+    ("yardstick", yardstick),
+    ("regime", regime),
 )
 #: The studies whose runs are ensembles (agreement counts decisions of single runs).
-ENSEMBLE_STUDIES = ("pareto", "robustness", "sensitivity")
+ENSEMBLE_STUDIES = ("pareto", "robustness", "sensitivity", "yardstick", "regime")
 
 
 def check_ensemble(n: Any, seed: Any) -> None:
@@ -87,7 +99,8 @@ def execute(
         },
     }
     for section in plan.SECTIONS[1:]:
-        out[section.name] = section.summarise(entries[section.name], quick)
+        used = (out[name] for name in section.uses)
+        out[section.name] = section.summarise(entries[section.name], quick, *used)
     return out
 
 
@@ -190,6 +203,10 @@ def _write(
         {"IM": PAPER["load_step_exp"]["im"][0], "IM+DC": PAPER["load_step_exp"]["im_dc"][0]},
         sim_default_alpha_hz(),
     )
+    from ..report.figures.yardstick import regime_figure, yardstick_figure
+
+    files["yardstick"] = yardstick_figure(out_dir / "yardstick.png", res["yardstick"])
+    files["regime"] = regime_figure(out_dir / "regime.png", res["regime"])
     figures = {k: v[0] for k, v in files.items()}
     elapsed = time.perf_counter() - start
     doc = {

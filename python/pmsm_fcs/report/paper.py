@@ -48,6 +48,7 @@ from .tables import (
     _window_note,
 )
 from .timings import timings_markdown
+from .yardstick import regime_markdown, yardstick_markdown
 
 #: The studies beyond the paper, in report order: (name, the module that writes its text).
 STUDIES = (
@@ -144,7 +145,28 @@ paper:
   bandwidth `alpha_hz`: `e_max_rpm`, `t_c_s` (`null` unless `settled`), `t_c_torque_s`,
   `settled`, `speed_dev_before_rpm`, `steady_before`, `label`, `alpha_rad_s`, `n`, `stats`,
   `settings`), `alpha_hz`, `loops`, `rules`, `w0_per_alpha`, `scenario`, `strategy`,
-  `horizon`, `speed_band_rpm`, `before_s`.
+  `horizon`, `speed_band_rpm`, `before_s`;
+- `yardstick` (against FOC + SVPWM, 1000 rpm, 5 N m): `foc` (one per carrier: `curve`
+  (`foc_svpwm`), `carrier_hz`, `f_sw_hz` (the plant's leg edges / 6 T), `thd50` and `td`
+  (the current between the samples, mean of the phases, percent), `thd50_sampled`,
+  `td_sampled` (the samples alone), `holds`, `reason`, `speed_mean_dev_rpm`, `n`, `stats`),
+  `points` (per FCS curve, the Pareto study's points with their continuous `thd50`, `td`
+  and `stats`), `fronts` (per measure and curve, `[f_sw_hz, value]`), `equal_fsw` (one row
+  per carrier: `carrier_hz`, `f_sw_hz` (FOC's) and per measure `values` (per curve `mean`,
+  `ci95`, `n`; per FCS curve also `verdict` by the report's rule on `claim`, `reason`,
+  `diff` and `diff_ci95`, the Welch interval of FCS - FOC), `best`, `second`, `margin`
+  and `margin_ci95` (second - best)), `claim`, `carriers_hz`, `curves`, `labels`,
+  `operating_point`, `settings`; the Pareto study's points also carry `thd50_continuous`
+  and `td_continuous`;
+- `regime` (the regime map over the pulse number f_sw / f_1, held speed): `points` (one
+  per ensemble: `curve`, `speed_rpm`, `ts`, `c`, `f_sw` [Hz], `f_sw_hz` and
+  `pulse_number` (both f_sw / f_1), `thd50`, `td`, `thd50_sampled`, `td_sampled`,
+  `holds`, `n`, `stats`), `speeds` (per `speed_rpm`: `f1_hz`, `rows` (per target pulse
+  number: `target`, `pulse_number` (FOC's measured) and per measure the comparison of
+  `yardstick`'s `equal_fsw`), `long_wins_up_to_pulse_number` (the largest target up to
+  which, at every target, a long horizon has the lower TD with its interval excluding 0;
+  `null` if not at the lowest)), `claim`, `long`, `pulses`, `speeds_rpm`, `grid`,
+  `window_periods`, `settle_periods`, `labels`.
 Keys are only ever added, never renamed.
 """
 
@@ -346,6 +368,13 @@ def markdown(
         md += robustness.markdown(studies["robustness"], figures.get("robustness"))
     if "sensitivity" in studies:
         md += sensitivity_markdown(studies["sensitivity"], figures.get("sensitivity"))
+    spent = ((run_info or {}).get("timings") or {}).get("sections", {})
+    if "yardstick" in studies:
+        md += yardstick_markdown(
+            studies["yardstick"], figures.get("yardstick"), spent.get("yardstick")
+        )
+    if "regime" in studies:
+        md += regime_markdown(studies["regime"], figures.get("regime"), spent.get("regime"))
     md += [
         "## How the numbers are made\n",
         "Each period k: sample the currents, speed and angle at t_k; every 10th period run "

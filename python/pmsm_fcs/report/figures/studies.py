@@ -93,45 +93,8 @@ def pareto_figure(
     for ax, (m, ylabel) in zip(
         axes, (("thd50", "THD to h = 50, mean of phases [%]"), ("td", "total distortion [%]"))
     ):
-        for i, (key, label) in enumerate(labels.items()):
-            st = _style(i)
-            face = {"mfc": "none", "mew": 1.2} if key in hollow else {}
-            pts = [p for p in points if p["curve"] == key and p["holds"]]
-            ax.plot(
-                [p["f_sw_hz"] / 1e3 for p in pts],
-                [p[m] for p in pts],
-                st["marker"],
-                color=st["color"],
-                alpha=0.35,
-                ms=3.5,
-                **face,
-            )
-            fr = np.asarray(fronts[m].get(key, []), dtype=float).reshape(-1, 2)
-            ax.plot(
-                fr[:, 0] / 1e3,
-                fr[:, 1],
-                ls=st["ls"],
-                color=st["color"],
-                lw=2.2 if key in hollow else 1.4,
-                marker=st["marker"],
-                ms=5 if key in hollow else 4,
-                label=label,
-                **face,
-            )
-            lo, hi = [], []
-            for f, v in fr:
-                p = next((p for p in pts if p["f_sw_hz"] == f and p[m] == v), None)
-                ci = (p or {}).get("stats", {}).get(m, {}).get("ci95") if p else None
-                lo.append(ci[0] if ci else v)
-                hi.append(ci[1] if ci else v)
-            if len(fr):
-                ax.fill_between(fr[:, 0] / 1e3, lo, hi, color=st["color"], alpha=0.2, lw=0)
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        for axis in (ax.xaxis, ax.yaxis):  # plain numbers at 1, 2, 5 per decade
-            axis.set_major_locator(matplotlib.ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
-            axis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
-            axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        front_panel(ax, points, fronts[m], labels, m, hollow, 1e3)
+        log_axes(ax)
         ax.set_xlabel("average device switching frequency [kHz]")
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3, which="both")
@@ -144,6 +107,63 @@ def pareto_figure(
     axes[1].legend(**LEGEND)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def log_axes(ax: Any) -> None:
+    """Both axes logarithmic, plain numbers at 1, 2, 5 per decade."""
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_locator(matplotlib.ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        axis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+
+
+def front_panel(
+    ax: Any,
+    points: Sequence[Mapping[str, Any]],
+    fronts: Mapping[str, Sequence[Sequence[float]]],
+    labels: Mapping[str, str],
+    m: str,
+    hollow: Any = (),
+    x_div: float = 1.0,
+) -> None:
+    """One measure's points (``f_sw_hz / x_div`` against ``m``, those that hold), fronts and
+    the 95 % intervals of the front points, one colour and line style per curve of
+    ``labels`` (``hollow``: open markers, thick lines)."""
+    for i, (key, label) in enumerate(labels.items()):
+        st = _style(i)
+        face = {"mfc": "none", "mew": 1.2} if key in hollow else {}
+        pts = [p for p in points if p["curve"] == key and p["holds"]]
+        ax.plot(
+            [p["f_sw_hz"] / x_div for p in pts],
+            [p[m] for p in pts],
+            st["marker"],
+            color=st["color"],
+            alpha=0.35,
+            ms=3.5,
+            **face,
+        )
+        fr = np.asarray(fronts.get(key, []), dtype=float).reshape(-1, 2)
+        ax.plot(
+            fr[:, 0] / x_div,
+            fr[:, 1],
+            ls=st["ls"],
+            color=st["color"],
+            lw=2.2 if key in hollow else 1.4,
+            marker=st["marker"],
+            ms=5 if key in hollow else 4,
+            label=label,
+            **face,
+        )
+        lo, hi = [], []
+        for f, v in fr:
+            p = next((p for p in pts if p["f_sw_hz"] == f and p[m] == v), None)
+            ci = (p or {}).get("stats", {}).get(m, {}).get("ci95") if p else None
+            lo.append(ci[0] if ci else v)
+            hi.append(ci[1] if ci else v)
+        if len(fr):
+            ax.fill_between(fr[:, 0] / x_div, lo, hi, color=st["color"], alpha=0.2, lw=0)
 
 
 def robustness_figure(
