@@ -382,6 +382,7 @@ class CurrentEnvs:
         self, seeds: Optional[Sequence[int]] = None, mask: Optional[Sequence[bool]] = None
     ) -> tuple[npt.NDArray[Any], ...]: ...
     def step(self, actions: npt.NDArray[np.integer[Any]]) -> tuple[npt.NDArray[Any], ...]: ...
+
 # Modulated current control (spec "Modulated current controllers", "Modulators").
 MODULATED_STRATEGIES: tuple[str, ...]
 MODULATORS: tuple[str, ...]
