@@ -201,6 +201,8 @@ class ProcessExecutor(Executor):
                 initializer=_worker_init,
                 initargs=(self._started,),
             )
+        while not self._started.empty():  # reports of an earlier sweep on this pool
+            self._started.get()
         # The pool starts its processes on the first submissions: inside the environment.
         with _worker_environment():
             futures = {self._pool.submit(_call_reporting, i, tasks[i]): i for i in _order(tasks)}
@@ -235,12 +237,11 @@ class ProcessExecutor(Executor):
         # SIGTERM (the pool terminates the others once one has died).
         culprits = [(i, pid) for i, pid in running if procs.get(pid) is not None
                     and procs[pid].exitcode != -signal.SIGTERM] or running  # fmt: skip
-        return WorkerDied(
-            [(tasks[i].label or tasks[i].fn.__name__, pid, ends.get(pid, "unknown"))
-             for i, pid in culprits],
-            finished,
-            len(tasks),
-        )  # fmt: skip
+        died = [(tasks[i].label or tasks[i].fn.__name__, pid, ends.get(pid, "unknown"))
+                for i, pid in culprits]  # fmt: skip
+        if not died:  # a worker that ended before it started a task (e.g. at its start-up)
+            died = [("(none started)", pid, how) for pid, how in ends.items()]
+        return WorkerDied(died, finished, len(tasks))
 
     def close(self) -> None:
         if self._pool is not None:
