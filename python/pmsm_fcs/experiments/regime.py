@@ -100,7 +100,7 @@ def config(point: Point) -> SimConfig:
     from .. import _core
 
     motor = _core.MotorParams.paper()
-    common = dict(
+    common: dict[str, Any] = dict(
         ts=point.ts,
         speed_loop="none",
         held_speed=True,
@@ -180,7 +180,7 @@ def needs(quick: bool, engine: str, members: tuple[Member, ...], seed: int) -> l
     out = []
     for p in points(quick):
         cfg = config(p)
-        measured = (p.window[1] - p.window[0]) / cfg.t_end
+        measured = (p.window[1] - p.window[0]) / (p.window[1] + 0.5 * p.ts)
         label = f"{p.curve} {p.speed_rpm:g}rpm ts={p.ts * 1e6:.4g}us c={p.c:g}"
         out.append(
             runs.Need(
