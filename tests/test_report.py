@@ -489,6 +489,17 @@ def test_the_fixture_comparison_is_exact_where_it_must_be():
         assert list(_fixture_mismatches(doc, bad)), bad
 
 
+def added_periods(doc):
+    """The periods of the runs added to the quick reproduction since the fixture was first
+    recorded (the sensitivity study, the Pareto study's l2 curves, the yardstick's FOC runs,
+    the regime map): the fixture's ``periods_simulated`` is stored without them
+    (``tests/fixtures/record_quick_results.py`` uses this too)."""
+    added = sum(p["periods"] for p in doc["sensitivity"]["points"])
+    added += sum(p["periods"] for p in doc["pareto"]["points"] if p["curve"] in pareto.L2_KEYS)
+    added += sum(p["periods"] for p in doc["yardstick"]["foc"])
+    return added + sum(p["periods"] for p in doc["regime"]["points"])
+
+
 @pytest.mark.slow
 def test_quick_results_equal_the_recorded_fixture(quick1):
     """The numbers of ``reproduce --quick --ensemble 1`` stay those recorded before the
@@ -505,10 +516,7 @@ def test_quick_results_equal_the_recorded_fixture(quick1):
     fixture = Path(__file__).parent / "fixtures" / "reproduce_quick_results.json"
     expected = json.loads(fixture.read_text())
     doc = copy.deepcopy(quick1[1])
-    added = sum(p["periods"] for p in doc["sensitivity"]["points"])
-    added += sum(p["periods"] for p in doc["pareto"]["points"] if p["curve"] in pareto.L2_KEYS)
-    added += sum(p["periods"] for p in doc["yardstick"]["foc"])
-    added += sum(p["periods"] for p in doc["regime"]["points"])
+    added = added_periods(doc)
     assert added > 0
     assert doc.pop("periods_simulated") == expected.pop("periods_simulated") + added
     differ = list(_fixture_mismatches(expected, doc))
