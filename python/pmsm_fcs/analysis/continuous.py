@@ -30,6 +30,7 @@ from ..transforms import ab_to_abc
 from .checks import positive_int
 from .distortion import thd
 from .metrics import switching_frequency
+from .segments import thd_linear
 
 #: Instants per period of the replayed current (measured: see the module docstring).
 DEFAULT_POINTS = 64
@@ -85,12 +86,26 @@ def fundamental_hz(r: Any) -> float:
     return float(r.metadata["motor"]["p"]) * abs(float(np.mean(r.w_m))) / (2.0 * math.pi)
 
 
+def one_piece(r: Any) -> bool:
+    """Whether every period of ``r`` is one piece of one voltage: an FCS run (no
+    modulator: its duty cycles, if logged, are its states' legs) without dead time, whose
+    only edges are at the samples."""
+    meta = r.metadata
+    return not meta.get("modulator") and not float(meta.get("dead_time") or 0.0)
+
+
 def continuous_thd(
     r: Any, t0: float, t1: float, points: int = DEFAULT_POINTS, n_harmonics: int = 50
 ) -> dict[str, Any]:
     """:func:`~pmsm_fcs.analysis.distortion.thd` of each phase's current between the
-    samples (:func:`fine_currents`) over ``t0 <= t_k < t1``, by phase name."""
-    f1 = fundamental_hz(r.window(t0, t1))
+    samples over ``t0 <= t_k < t1``, by phase name: for a :func:`one_piece` run the exact
+    fit of the lines between its samples (:func:`pmsm_fcs.analysis.segments.thd_linear`,
+    within 0.04 % of the replay and a few hundred times cheaper), otherwise of the replay
+    at ``points`` a period (:func:`fine_currents`)."""
+    w = r.window(t0, t1)
+    f1 = fundamental_hz(w)
+    if one_piece(r):
+        return {ph: thd_linear(getattr(w, "i_" + ph), r.ts, f1, n_harmonics) for ph in "abc"}
     fine = fine_currents(r, t0, t1, points)
     return {ph: thd(fine[i], points / r.ts, f1, n_harmonics) for i, ph in enumerate("abc")}
 
@@ -142,4 +157,11 @@ def run_metrics(
     }
 
 
-__all__ = ["DEFAULT_POINTS", "continuous_thd", "fine_currents", "fundamental_hz", "run_metrics"]
+__all__ = [
+    "DEFAULT_POINTS",
+    "continuous_thd",
+    "fine_currents",
+    "fundamental_hz",
+    "one_piece",
+    "run_metrics",
+]

@@ -98,6 +98,65 @@ def _geometric_sum(omega: np.ndarray, n: int) -> np.ndarray:
     return np.exp(1j * half * (n - 1)) * ratio
 
 
+#: Largest block of :func:`dtft` (its cosine table is BLOCK x 2H floats, in cache).
+BLOCK = 4096
+
+
+def dtft(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, np.ndarray]:
+    """``sum_k w_k cos(h step k)`` and ``sum_k w_k sin(h step k)`` for h = 1..h_max.
+
+    In blocks of about ``sqrt(n)`` samples (at most :data:`BLOCK`), so that the table and
+    the blocks' turns cost about the same number of cosines: one table of ``cos, sin(h
+    step i)`` over a block, and one matrix product for all blocks; each block's sums are
+    then turned by its start ``k0`` (``cos(a + b) = cos a cos b - sin a sin b``). The
+    angles are taken directly, not by recurrence, so the error does not grow with the
+    window (a recurrence of ``z^h`` over 2.5 M samples drifts by about 1e-10). The
+    product runs on the caller's BLAS: the reproduction's workers and
+    :func:`pmsm_fcs.executors._one_blas_thread` hold
+    it to one thread (a threaded BLAS on a loaded machine took 20 times as long).
+    """
+    h = np.arange(1, h_max + 1, dtype=float)
+    n = w.shape[0]
+    block = int(min(BLOCK, max(64, math.isqrt(n))))
+    nb = n // block
+    re = np.zeros(h_max)
+    im = np.zeros(h_max)
+    if nb:
+        ang = step * np.outer(np.arange(block, dtype=float), h)
+        table = np.concatenate([np.cos(ang), np.sin(ang)], axis=1)
+        sums = w[: nb * block].reshape(nb, block) @ table
+        c, s = sums[:, :h_max], sums[:, h_max:]
+        start = step * np.outer(np.arange(nb, dtype=float) * block, h)
+        cs, sn = np.cos(start), np.sin(start)
+        re += np.einsum("bh,bh->h", cs, c) - np.einsum("bh,bh->h", sn, s)
+        im += np.einsum("bh,bh->h", sn, c) + np.einsum("bh,bh->h", cs, s)
+    if nb * block < n:
+        ang = step * np.outer(np.arange(nb * block, n, dtype=float), h)
+        tail = w[nb * block :]
+        re += tail @ np.cos(ang)
+        im += tail @ np.sin(ang)
+    return re, im
+
+
+def normal_matrix(s_of: Any, total: float, om: np.ndarray) -> np.ndarray:
+    """The normal equations' matrix of DC and harmonics at the angular steps ``om``, from
+    ``s_of(omega)``, the sum (or integral) of ``exp(j omega k)`` over the window, by the
+    product-to-sum identities; ``total`` is the window's count (or length)."""
+    h_max = om.shape[0]
+    s_minus = s_of(om[:, None] - om[None, :])
+    s_plus = s_of(om[:, None] + om[None, :])
+    s_one = s_of(om)
+    gram = np.empty((2 * h_max + 1, 2 * h_max + 1))
+    gram[0, 0] = total
+    gram[0, 1::2], gram[0, 2::2] = s_one.real, s_one.imag
+    gram[1::2, 0], gram[2::2, 0] = s_one.real, s_one.imag
+    gram[1::2, 1::2] = 0.5 * (s_minus + s_plus).real  # cos a cos b
+    gram[2::2, 2::2] = 0.5 * (s_minus - s_plus).real  # sin a sin b
+    gram[1::2, 2::2] = 0.5 * (s_plus - s_minus).imag  # cos a sin b
+    gram[2::2, 1::2] = gram[1::2, 2::2].T
+    return gram
+
+
 def _harmonic_fit(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, float]:
     """Least-squares fit of DC and harmonics 1..h_max; ``step = 2 pi f1 / fs``.
 
@@ -109,29 +168,11 @@ def _harmonic_fit(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, f
     n = w.shape[0]
     mean = float(w.mean())
     wc = w - mean
-    z = np.exp(1j * step * np.arange(n))
-    # A^T w: the DTFT of the window at each harmonic, powers of z by recurrence.
     rhs = np.empty(2 * h_max + 1)
     rhs[0] = wc.sum()
-    zh = z.copy()
-    # einsum, not BLAS: a threaded BLAS on a loaded machine took 20 times as long.
-    for h in range(1, h_max + 1):
-        rhs[2 * h - 1] = np.einsum("i,i->", zh.real, wc)
-        rhs[2 * h] = np.einsum("i,i->", zh.imag, wc)
-        zh *= z
-    # A^T A from product-to-sum identities and closed-form geometric sums.
-    om = step * np.arange(1, h_max + 1)
-    s_minus = _geometric_sum(om[:, None] - om[None, :], n)
-    s_plus = _geometric_sum(om[:, None] + om[None, :], n)
-    s_one = _geometric_sum(om, n)
-    gram = np.empty((2 * h_max + 1, 2 * h_max + 1))
-    gram[0, 0] = n
-    gram[0, 1::2], gram[0, 2::2] = s_one.real, s_one.imag
-    gram[1::2, 0], gram[2::2, 0] = s_one.real, s_one.imag
-    gram[1::2, 1::2] = 0.5 * (s_minus + s_plus).real  # cos a cos b
-    gram[2::2, 2::2] = 0.5 * (s_minus - s_plus).real  # sin a sin b
-    gram[1::2, 2::2] = 0.5 * (s_plus - s_minus).imag  # cos a sin b
-    gram[2::2, 1::2] = gram[1::2, 2::2].T
+    rhs[1::2], rhs[2::2] = dtft(wc, step, h_max)
+    # A^T A from closed-form geometric sums.
+    gram = normal_matrix(lambda om: _geometric_sum(om, n), float(n), step * np.arange(1, h_max + 1))
     coef = np.linalg.solve(gram, rhs)
     resid2 = max(float(np.einsum("i,i->", wc, wc)) - float(coef @ rhs), 0.0) / n
     coef[0] += mean
@@ -147,12 +188,32 @@ def _thd_window(
     min_ratio: float,
     min_fundamental: float,
 ) -> ThdResult:
-    h_max = min(n_harmonics, math.ceil(fs / (2.0 * f1)) - 1)  # strictly below Nyquist
+    h_max = harmonics_below_nyquist(n_harmonics, fs, f1)
     coef, resid2 = _harmonic_fit(w, 2.0 * math.pi * f1 / fs, h_max)
+    ac_rms = float(np.sqrt(np.mean((w - coef[0]) ** 2)))
+    return result(coef, resid2, ac_rms, periods, w.shape[0] / fs, min_ratio, min_fundamental)
+
+
+def harmonics_below_nyquist(n_harmonics: int, fs: float, f1: float) -> int:
+    """The harmonics of ``f1`` a fit at the rate ``fs`` takes: at most ``n_harmonics``,
+    strictly below Nyquist."""
+    return min(n_harmonics, math.ceil(fs / (2.0 * f1)) - 1)
+
+
+def result(
+    coef: np.ndarray,
+    resid2: float,
+    ac_rms: float,
+    periods: int,
+    window_s: float,
+    min_ratio: float,
+    min_fundamental: float,
+) -> ThdResult:
+    """The :class:`ThdResult` of a harmonic fit (``coef`` as :func:`_harmonic_fit` gives
+    it, ``resid2`` the mean square of its residual, ``ac_rms`` the rms without DC)."""
     amps = np.hypot(coef[1::2], coef[2::2])
     i1 = float(amps[0])
     harm2 = float(np.sum(amps[1:] ** 2))
-    ac_rms = float(np.sqrt(np.mean((w - coef[0]) ** 2)))
     reason = ""
     if not i1 >= min_fundamental:
         reason = f"fundamental amplitude {i1:.3g} is below min_fundamental = {min_fundamental:g}"
@@ -171,10 +232,10 @@ def _thd_window(
         td=td,
         fundamental=i1,
         periods=periods,
-        window_s=w.shape[0] / fs,
+        window_s=window_s,
         valid=not reason,
         reason=reason,
-        n_harmonics=h_max,
+        n_harmonics=amps.shape[0],
         harmonics=amps,
         dc=float(coef[0]),
     )
