@@ -18,7 +18,8 @@ each section's measures took (:func:`run_unit`), for ``results.json``'s ``timing
 The work of a unit (the progress bar's step) is its periods times the measured cost of a
 period of its controller (:func:`calibrate`: a short run of each distinct controller,
 measured once at the start), plus the periods its needs measure (their windows) times the
-measured cost of measuring one (the THD of three phases, timed once on a long signal).
+measured cost of measuring one (the sampled and the continuous THD of three phases, timed
+once on a long signal).
 """
 
 from __future__ import annotations
@@ -196,11 +197,13 @@ def measured_fraction(scenario: Any) -> float:
 def calibrate(configs: Sequence[Any]) -> dict[Any, float]:
     """Seconds per period of each distinct controller among ``configs`` (one run of
     :data:`CALIBRATION_PERIODS` periods each, of the first configuration that has it), and
-    under the key ``"measure"`` the seconds per measured period: the THD of three phases
-    (the dearest metric) over a signal of :data:`CALIBRATION_SAMPLES` samples."""
+    under the key ``"measure"`` the seconds per measured period: the sampled and the
+    continuous THD of three phases (the dearest metrics) over a signal of
+    :data:`CALIBRATION_SAMPLES` samples."""
     import numpy as np
 
     from ..analysis import metrics
+    from ..analysis.segments import thd_linear
     from ..simulation import run_batch
 
     def seconds(config: Any, periods: int) -> float:
@@ -224,6 +227,7 @@ def calibrate(configs: Sequence[Any]) -> dict[Any, float]:
     for phase in range(3):
         x = np.sin(2 * np.pi * k / 300.0 + phase) + 0.05 * rng.standard_normal(k.size)
         metrics.thd(x, 3e4, 100.0)
+        thd_linear(x, 1.0 / 3e4, 100.0)  # the records' continuous figure of an FCS run
     cost["measure"] = (time.perf_counter() - t0) / CALIBRATION_SAMPLES
     return cost
 
