@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import time
+from functools import partial
 from pathlib import Path
 from typing import Any, Optional
 
@@ -131,11 +132,28 @@ def reproduce(
     with sweep.make_executor(workers, scheduler) as executor:
         res = execute(quick, show_progress, executor, engine, ensemble_n, seed, store)
         executor_text = executor.description
+        serial = isinstance(executor, sweep.SerialExecutor)
     # Everything is written into a staging folder and moved into out_dir only when all of it
     # was written: a full disk or an interruption leaves the previous results whole.
     with outputs.staged_dir(out_dir) as stage:
-        _write(stage, res, quick, executor_text, start, __version__, markdown)
+        _write(stage, res, quick, executor_text, start, __version__, markdown, not serial)
     return out_dir
+
+
+def _figures_beside(fn: Any, *args: Any) -> Any:
+    """``fn(*args)`` in a second process, as a future (``fork`` where the platform has it:
+    the figures of the closed-loop runs are half of the report's drawing, about 10 s of a
+    full run on one core, and the machine's other core is idle by then); ``None`` where
+    no such process can be made, and the caller draws them itself."""
+    import concurrent.futures
+    import multiprocessing
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    pool = concurrent.futures.ProcessPoolExecutor(1, multiprocessing.get_context("fork"))
+    future = pool.submit(fn, *args)
+    pool.shutdown(wait=False)
+    return future
 
 
 def _write(
@@ -146,8 +164,10 @@ def _write(
     start: float,
     version: str,
     markdown: Any,
+    beside: bool = False,
 ) -> None:
-    """The figures, ``results.json`` and ``report.md`` of one reproduction, into ``out_dir``."""
+    """The figures, ``results.json`` and ``report.md`` of one reproduction, into ``out_dir``
+    (with ``beside``, the closed-loop figures in a second process meanwhile)."""
     from ..report.figures import (
         pareto_figure,
         report_figures,
@@ -159,11 +179,13 @@ def _write(
     from .paper import STEADY, find_record, steady_check, sweep_errors, sweep_steady
     from .scenarios import SPEED_BAND_RPM
 
+    drawing = time.perf_counter()
     records_ = res["records"]
     labels = {k: v.label for k, v in VARIANTS.items()}
-    files = report_figures(
-        out_dir, res["traces"], lambda name: scenarios.get(name, quick), labels, SPEED_BAND_RPM
-    )
+    closed_loop = (out_dir, res["traces"], partial(scenarios.get, quick=quick), labels,
+                   SPEED_BAND_RPM)  # fmt: skip
+    pending = _figures_beside(report_figures, *closed_loop) if beside else None
+    files = {} if pending is not None else report_figures(*closed_loop)
     series = {VARIANTS[k].label: sweep_series(records_, k) for k in sweep_rows(quick)}
     errors = {VARIANTS[k].label: sweep_errors(records_, k) for k in sweep_rows(quick)}
     ts_us = [ts * 1e6 for ts in SAMPLE_TIMES]
@@ -207,6 +229,8 @@ def _write(
 
     files["yardstick"] = yardstick_figure(out_dir / "yardstick.png", res["yardstick"])
     files["regime"] = regime_figure(out_dir / "regime.png", res["regime"])
+    if pending is not None:
+        files = {**pending.result(), **files}
     figures = {k: v[0] for k, v in files.items()}
     elapsed = time.perf_counter() - start
     doc = {
@@ -216,7 +240,7 @@ def _write(
         "periods_simulated": res["periods"],
         "executor": executor_text,
         "engine": res["engine"],
-        "timings": dict(res["timings"], elapsed_s=elapsed),
+        "timings": dict(res["timings"], elapsed_s=elapsed, figures_s=elapsed - (drawing - start)),
         "paper": PAPER,
         "ensemble": res["ensemble"],
         "files": sorted(name for pair in files.values() for name in pair),

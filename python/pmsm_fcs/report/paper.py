@@ -110,7 +110,8 @@ many `shared` their runs with an earlier section, the `periods` simulated for it
 invocation, `wall_s` and `cpu_s` (seconds of worker time its simulations and measures took;
 several workers overlap in time) and `predicted_s` (the progress bar's predicted work of its
 runs, seconds of one core); `calibration_s` (the progress bar's calibration runs),
-`runs_distinct`, `periods_distinct`, `cache` (its directory, or `null`) and `elapsed_s`),
+`runs_distinct`, `periods_distinct`, `cache` (its directory, or `null`), `elapsed_s` and
+`figures_s` (of it, the seconds spent drawing the figures after the runs)),
 `ensemble` (`n`, `seed`, `rule`,
 `interval`, `theta_e0` and `noise_seeds` of the members; a noise seed `null` keeps the
 scenario's own), `files` (the figures written, PNG and SVG), and the studies beyond the

@@ -36,7 +36,9 @@ def timings_markdown(timings: Optional[dict[str, Any]]) -> str:
         note = f"nothing reused from the cache in `{cache}` (every entry computed and stored)"
     text = (
         f"Time: {timings.get('elapsed_s', 0.0):.0f} s wall in all, "
-        f"{timings['calibration_s']:.1f} s of it the calibration of the progress bar; "
+        f"{timings['calibration_s']:.1f} s of it the calibration of the progress bar"
+        + (f", {timings['figures_s']:.0f} s drawing the figures" if "figures_s" in timings else "")
+        + "; "
         f"{timings['runs_distinct']} distinct runs, {_periods(timings['periods_distinct'])} "
         f"control periods; {note}. Per section, the seconds its simulations and measures "
         "took in the workers (they overlap in time when several workers run), and the runs "
