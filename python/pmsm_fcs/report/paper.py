@@ -84,7 +84,9 @@ event of one ensemble of simulated runs, with the keys
   of the samples at the period starts `t_k`, the figures reported since version 0.1
   (`Results.metrics` calls them `thd50_sampled`, `td_sampled`); `thd50_continuous` and
   `td_continuous`, each `{a, b, c}` in percent (`null` for load events), are those of the
-  plant's current between the samples (the run replayed at 64 points a period), the ones
+  plant's current between the samples (modulated runs and runs with dead time replayed at
+  64 points a period; FCS runs as the exact fit of the lines between the samples, within
+  0.04 % of the replay: spec, "Distortion of the real current"), the ones
   to compare an FCS drive with a modulated one by;
 - `n` (members in the ensemble) and `stats`: for every number of `metrics` (same nesting;
   for `thd50` and `td` also `mean_abc`, the mean of the phases formed per member) its

@@ -82,7 +82,8 @@ def yardstick_markdown(
         f"{', '.join(f'{c / 1e3:g}' for c in ys['carriers_hz'])} kHz, beside the FCS fronts "
         "of the Pareto study (the same runs, swept by lambda_sw; not run again), all in the "
         "`pareto` scenario. The distortion is that of the current between the samples "
-        "(`Results.metrics`: the plant's current replayed at 64 points a period), mean of "
+        "(FOC's replayed on the plant at 64 points a period; the FCS fronts' the exact fit "
+        "of the lines between their samples, within 0.04 % of the replay), mean of "
         f"the three phases; f_sw from the plant's leg edges. Ensembles of {n} members, 95 % "
         "intervals; each FCS front is interpolated at FOC's measured f_sw member by member. "
         f'The claim judged by the report\'s rule: "{ys["claim"]}"; a cell says *lower* '
