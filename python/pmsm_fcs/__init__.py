@@ -46,7 +46,7 @@ from .errors import (
 )
 from .experiments import scenarios
 from .plant import OpenLoopResult, Plant, PlantState, simulate_open_loop, voltage_ab
-from .simulation import Results, SimConfig, Steps, run, run_batch
+from .simulation import Results, RigModel, SimConfig, Steps, run, run_batch
 from .switching import STATES, transitions, voltages_ab
 
 __all__ = [
@@ -69,6 +69,7 @@ __all__ = [
     "PlantState",
     "PmsmFcsError",
     "Results",
+    "RigModel",
     "SimConfig",
     "SpeedPi",
     "StateIndexError",

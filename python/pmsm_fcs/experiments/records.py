@@ -23,6 +23,7 @@ import numpy as np
 from .. import simulation as sim
 from ..analysis import metrics
 from ..analysis.continuous import continuous_thd
+from ..simulation.current import MODULATED_STRATEGIES
 from .scenarios import SPEED_BAND_RPM, TORQUE_BAND_FRACTION, Scenario
 
 #: Disjoint sub-windows over which the THD's scatter is reported.
@@ -52,6 +53,17 @@ def spread(x: np.ndarray, fs: float, f1: float) -> dict[str, Any]:
     }
 
 
+def switching_frequency(r: sim.Results) -> Optional[float]:
+    """``f_sw`` [Hz] of a window (spec §8): for a modulated controller (``foc``,
+    ``deadbeat``, ``modulation_limit``), whose state code does not say how often its legs
+    switch inside a period, the plant's leg edges over ``6 T``
+    (:meth:`~pmsm_fcs.simulation.Results.metrics`' ``f_sw``); for FCS, the state
+    transitions over ``6 T`` (the figure the paper's tables use)."""
+    if r.metadata.get("strategy") in MODULATED_STRATEGIES and r.edges is not None:
+        return num(float(np.sum(r.edges, dtype=np.int64)) / (6.0 * len(r) * r.ts))
+    return num(metrics.switching_frequency(r.state, r.ts))
+
+
 def window_metrics(
     r: sim.Results, load: float, pole_pairs: int, spreads: bool = True
 ) -> dict[str, Any]:
@@ -76,7 +88,7 @@ def window_metrics(
         "td": {ph: num(thd[ph].td) for ph in PHASES},
         "thd50_continuous": {ph: num(cont[ph].thd50) for ph in PHASES},
         "td_continuous": {ph: num(cont[ph].td) for ph in PHASES},
-        "f_sw_hz": num(metrics.switching_frequency(r.state, r.ts)),
+        "f_sw_hz": switching_frequency(r),
         "speed_ripple_pp_rpm": num(speed["pp"]),
         "torque_ripple_std_nm": num(torque["std"]),
         "e_max_rpm": None,
@@ -117,7 +129,7 @@ def event_metrics(r: sim.Results, t_step: float, before: float, after: float,
         "td": None,
         "thd50_continuous": None,
         "td_continuous": None,
-        "f_sw_hz": num(metrics.switching_frequency(r.state, r.ts)),
+        "f_sw_hz": switching_frequency(r),
         "speed_ripple_pp_rpm": None,
         "torque_ripple_std_nm": None,
         "e_max_rpm": num(speed["e_max"]),

@@ -42,6 +42,7 @@ from .parts import (
 from .plant import OpenLoopResult, Plant, PlantState, rhs, simulate_open_loop, voltage_ab
 from .profiles import TWO_PI, Profile, Steps, rad_s_to_rpm, rpm_to_rad_s, sample_profile
 from .results import RESULT_FIELDS, UNITS, Results
+from .rig import RigModel
 
 __all__ = [
     "DEFAULT_ALPHA",
@@ -61,6 +62,7 @@ __all__ = [
     "Profile",
     "Profiles",
     "Results",
+    "RigModel",
     "SensorConfig",
     "SimConfig",
     "SpeedLoopConfig",

@@ -81,7 +81,8 @@ class SimConfig:
         ``speed_loop``, ``eso``, ``eso_w0``, ``alpha``, ``speed_divider``, ``i_d_ref``,
         ``i_q_limit``; ``held_speed``, ``substeps``, ``w_m0``, ``i_d0``, ``i_q0``,
         ``theta_e0``, ``dead_time``; ``current_noise_std``,
-        ``speed_noise_std``, ``angle_noise_std``, ``current_offset``, ``seed``; ``w_ref``,
+        ``speed_noise_std``, ``angle_noise_std``, ``current_offset``, ``seed``, ``adc_bits``,
+        ``adc_full_scale``, ``encoder_counts`` (a bench: :class:`pmsm_fcs.RigModel`); ``w_ref``,
         ``t_load``, ``i_q_ref``, ``t_end``. See each part for its meaning and default.
     """
 

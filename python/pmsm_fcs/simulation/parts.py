@@ -230,6 +230,18 @@ class SensorConfig:
         Offset of the phase-a, b, c current sensors [A].
     seed : int
         Seed of the noise (a run's noise depends on nothing else).
+    adc_bits : int
+        Resolution of the current ADC [bits] (0, the default: no ADC). Each phase current,
+        with its offset and noise, is rounded to the nearest code (mid-tread) and saturated
+        at the codes ``-2^(bits-1) .. 2^(bits-1) - 1`` (spec, "The rig model").
+    adc_full_scale : float or None
+        The ADC's range ``+-adc_full_scale`` [A]; ``None``: twice the simulated motor's
+        ``i_max``.
+    encoder_counts : int
+        Counts per mechanical revolution of an incremental encoder (0, the default: the
+        angle and speed are read exactly, up to their noise); a multiple of the motor's
+        pole pairs. The measured angle is the count's lower edge, the speed the count
+        difference over the speed-loop period (:class:`pmsm_fcs.RigModel` for a bench).
     """
 
     current_noise_std: float = 0.0
@@ -237,6 +249,9 @@ class SensorConfig:
     angle_noise_std: float = 0.0
     current_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     seed: int = 0
+    adc_bits: int = 0
+    adc_full_scale: Optional[float] = None
+    encoder_counts: int = 0
 
     def __post_init__(self) -> None:
         for name in ("current_noise_std", "speed_noise_std", "angle_noise_std"):
@@ -255,12 +270,25 @@ class SensorConfig:
             )
         object.__setattr__(self, "current_offset", offset)
         check_int("seed", self.seed, 0)
+        check_int("adc_bits", self.adc_bits, 0, 24)
+        check_int("encoder_counts", self.encoder_counts, 0, 2**31)
+        if self.adc_full_scale is not None:
+            object.__setattr__(
+                self, "adc_full_scale", check_positive("adc_full_scale", self.adc_full_scale)
+            )
+
+    @property
+    def rig(self) -> bool:
+        """Whether a rig measurement chain (ADC or encoder) is configured."""
+        return self.adc_bits > 0 or self.encoder_counts > 0
 
     @property
     def noisy(self) -> bool:
-        """Whether the measurement differs from the plant state (noise or offsets)."""
+        """Whether the measurement differs from the plant state (noise, offsets or a rig
+        measurement chain)."""
         return (
-            self.current_noise_std > 0.0
+            self.rig
+            or self.current_noise_std > 0.0
             or self.speed_noise_std > 0.0
             or self.angle_noise_std > 0.0
             or any(x != 0.0 for x in self.current_offset)

@@ -109,6 +109,34 @@ pub struct SensorSpec {
     current_offset: (f64, f64, f64),
     #[pyo3(attribute)]
     noisy: bool,
+    #[pyo3(attribute)]
+    adc_bits: u32,
+    #[pyo3(attribute)]
+    adc_full_scale: Option<f64>,
+    #[pyo3(attribute)]
+    encoder_counts: u32,
+}
+
+/// A drive's rig measurement chain (spec, "The rig model").
+type Rig = (Option<sim::Adc>, Option<(sim::Encoder, f64)>);
+
+impl SensorSpec {
+    /// The ADC (full scale by default `2 i_max` of the simulated `motor`) and the encoder
+    /// (its speed window `window`, the speed-loop period), each if configured.
+    fn rig(&self, motor: &core_::MotorParams, window: f64) -> Result<Rig, core_::Error> {
+        let adc = match self.adc_bits {
+            0 => None,
+            bits => Some(sim::Adc::new(
+                bits,
+                self.adc_full_scale.unwrap_or(2.0 * motor.i_max),
+            )?),
+        };
+        let encoder = match self.encoder_counts {
+            0 => None,
+            c => Some((sim::Encoder::new(c, motor.p, window)?, motor.p as f64)),
+        };
+        Ok((adc, encoder))
+    }
 }
 
 impl SpeedSpec {
@@ -363,9 +391,11 @@ pub fn simulate_closed_loop<'py>(
     let ts_speed = divider as f64 * ts;
     let ctrl_motor = *ctrl.motor();
     let mut drives = Vec::with_capacity(b);
+    let mut rigs = Vec::with_capacity(b);
     for (i, (p, s)) in plants.iter().zip(&speed_loops).enumerate() {
         let err = |e| sim_err(sim::SimError::Core(e), (b > 1).then_some(i));
         let plant = p.plant(ts).map_err(err)?;
+        rigs.push(sensors[i].rig(&p.motor, ts_speed).map_err(err)?);
         // The speed loop saturates its output (and its anti-windup) at the reference limit:
         // tuned on the controller's model with that limit in place of i_max.
         let limit = s
@@ -410,6 +440,8 @@ pub fn simulate_closed_loop<'py>(
                         let (a, bb, c) = sensors[i].current_offset;
                         [a, bb, c]
                     },
+                    adc: rigs[i].0,
+                    encoder: rigs[i].1,
                 }),
                 _ => None,
             },

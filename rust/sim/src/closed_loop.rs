@@ -25,6 +25,7 @@ use crate::control::{Command, Control};
 use crate::inverter::{Gates, Legs};
 use crate::plant::{py_mod, Lanes, Plant, PlantState};
 use crate::references::DAxis;
+use crate::rig::EncoderState;
 use crate::sensors::{measure, Sensors, NOISE_COLUMNS};
 use crate::speed_loop::SpeedLoop;
 use crate::transforms::Rotation;
@@ -209,6 +210,8 @@ pub struct DriveState {
     pub duty: [f64; 3],
     /// The drive's own modulated controller, its integrators as at `t_k` (None for FCS).
     pub modulated: Option<ModulatedController>,
+    /// The encoder's speed estimate and last count (unused without an encoder).
+    pub encoder: EncoderState,
 }
 
 impl Drive {
@@ -233,6 +236,7 @@ impl Drive {
             budget_hits: 0,
             duty: [0.0; 3],
             modulated: None,
+            encoder: EncoderState::default(),
         }
     }
 
@@ -356,6 +360,7 @@ pub(crate) fn run<const L: usize>(
         ..ctrl.initial()
     });
     let mut modulated = core::array::from_fn::<_, L, _>(|l| states[l].modulated);
+    let mut encoder = core::array::from_fn::<_, L, _>(|l| states[l].encoder);
     let mut legs = core::array::from_fn::<_, L, _>(|l| states[l].legs);
     let mut i_d_ref = core::array::from_fn::<_, L, _>(|l| states[l].i_d_ref);
     let mut i_q_ref = core::array::from_fn::<_, L, _>(|l| states[l].i_q_ref);
@@ -380,10 +385,18 @@ pub(crate) fn run<const L: usize>(
             // sensors and the plant's voltage alike.
             rot[l] = Rotation::new(x[l].theta_e);
             let phases = rot[l].dq_to_abc(x[l].i_d, x[l].i_q);
-            let [m_id, m_iq, m_th, m_wm] = measure(&x[l], &phases, inp.sensors.as_ref(), k);
+            let speed_instant = k % speed_divider == 0;
+            let [m_id, m_iq, m_th, m_wm] = measure(
+                &x[l],
+                &phases,
+                inp.sensors.as_ref(),
+                k,
+                speed_instant,
+                &mut encoder[l],
+            );
             // 2. Speed loop every `speed_divider` periods. The inputs are finite, so its
             // only error (an ESO reset to a non-finite speed) cannot happen.
-            if k % speed_divider == 0 {
+            if speed_instant {
                 i_q_ref[l] = loops[l]
                     .step(k, inp.w_ref[k], m_wm, inp.i_q_ref[k])
                     .unwrap_or(i_q_ref[l]);
@@ -480,6 +493,7 @@ pub(crate) fn run<const L: usize>(
             applied: applied[l].state,
             duty: applied[l].duty,
             modulated: modulated[l],
+            encoder: encoder[l],
             legs: legs[l],
             i_d_ref: i_d_ref[l],
             i_q_ref: i_q_ref[l],

@@ -25,6 +25,7 @@ mod held;
 mod inverter;
 mod plant;
 mod references;
+mod rig;
 mod rk4;
 mod sensors;
 mod speed_loop;
@@ -38,6 +39,7 @@ pub use fine::{centred, replay, Logged};
 pub use inverter::{Gates, Legs, Period, MAX_TOGGLES};
 pub use plant::{py_mod, torque, voltages_ab, Plant, PlantState, DEFAULT_SUBSTEPS, MAX_SUBSTEPS};
 pub use references::{default_i_q_limit, mtpa_i_d, DAxis};
+pub use rig::{Adc, Encoder, EncoderState};
 pub use sensors::{measure, Sensors, NOISE_COLUMNS};
 pub use speed_loop::{
     EsoGains, SpeedLoop, SpeedLoopKind, DEFAULT_SPEED_DIVIDER, ESO_PRESETS, SPEED_LOOPS,

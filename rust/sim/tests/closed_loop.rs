@@ -6,8 +6,8 @@ use pmsm_fcs_core::{
     ModulatedStrategy, MotorParams, SpeedPi, Strategy,
 };
 use pmsm_fcs_sim::{
-    simulate, simulate_batch, BatchRun, Control, DAxis, Drive, Inputs, Plant, PlantState, Sensors,
-    SimError, SpeedLoop, Trace,
+    simulate, simulate_batch, Adc, BatchRun, Control, DAxis, Drive, Encoder, Inputs, Plant,
+    PlantState, Sensors, SimError, SpeedLoop, Trace,
 };
 
 const TS: f64 = 30e-6;
@@ -217,6 +217,9 @@ fn batch_lanes_and_threads_equal_lone_runs_bit_for_bit() {
             sensors: (i % 3 == 1).then_some(Sensors {
                 noise: &noise,
                 current_offset: [0.01, 0.0, -0.02],
+                // Lane 4 measures through a rig model (its encoder state travels with it).
+                adc: (i == 4).then(|| Adc::new(12, 20.0).unwrap()),
+                encoder: (i == 4).then(|| (Encoder::new(10_000, 4, 300e-6).unwrap(), 4.0)),
             }),
         })
         .collect();
