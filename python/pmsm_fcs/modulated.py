@@ -37,8 +37,12 @@ def step_response(
     i_q_steps: tuple[float, float] = (2.0, 4.0),
     periods: int = 40,
     strategy: str = "foc",
+    gains: Optional[tuple[float, float]] = None,
 ) -> dict[str, np.ndarray]:
     """A q-axis reference step of the modulated loop at ``f_sw / f_1 = pulse_number``.
+
+    ``gains``: ``(kp, ki)`` given to the FOC controller in place of its discrete design's
+    (e.g. :func:`continuous_gains`, the continuous-time PI tuned by bandwidth).
 
     The carrier period is ``ts = 1 / (pulse_number f_1)``; the loop settles at
     ``i_q_steps[0]`` for 200 periods, then the reference steps to ``i_q_steps[1]`` at
@@ -50,7 +54,8 @@ def step_response(
     w = rpm * 2.0 * math.pi / 60.0 * motor.p
     ts = 2.0 * math.pi / w / pulse_number
     f_c = bandwidth_ratio / ts
-    ctrl = ModulatedController(motor, ts=ts, strategy=strategy, current_bandwidth=f_c)
+    kw = {} if gains is None else {"kp": gains[0], "ki": gains[1]}
+    ctrl = ModulatedController(motor, ts=ts, strategy=strategy, current_bandwidth=f_c, **kw)
     i, theta, u_ab = 0j, 0.0, 0j
     rows = []
     for k in range(-200, periods):
@@ -71,7 +76,7 @@ def step_response(
         "limited": a[:, 6].astype(bool),
         "ts": np.float64(ts),
     }
-    if strategy == "foc":
+    if strategy == "foc" and gains is None:
         p = math.exp(-2.0 * math.pi * f_c * ts)
         n = np.maximum(res["k"] - 1, 0)
         target = i_q_steps[1]
@@ -79,6 +84,13 @@ def step_response(
             res["k"] >= 1, target + p**n * (res["i_q"][1] - target), res["i_q"]
         )
     return res
+
+
+def continuous_gains(motor: Any, f_c: float) -> tuple[float, float]:
+    """``(kp, ki)`` of the continuous-time PI tuned by bandwidth: ``kp = w_c L``, ``ki =
+    w_c R``, ``w_c = 2 pi f_c`` (the textbook rule the discrete design replaces)."""
+    w_c = 2.0 * math.pi * f_c
+    return w_c * motor.ld, w_c * motor.rs
 
 
 def plot_step_response(path: str, pulse_number: float = 5.0) -> None:

@@ -28,7 +28,18 @@ from typing import Any, Callable, Optional
 
 from .. import sweep
 from ..executors import _one_blas_thread
-from . import agreement, ensemble, paper, pareto, regime, robustness, runs, sensitivity, yardstick
+from . import (
+    agreement,
+    ensemble,
+    paper,
+    pareto,
+    regime,
+    rig,
+    robustness,
+    runs,
+    sensitivity,
+    yardstick,
+)
 from .cache import Cache, identity
 
 
@@ -53,6 +64,7 @@ SECTIONS: tuple[Section, ...] = (
     Section("sensitivity", sensitivity.needs, sensitivity.summarise),
     Section("yardstick", yardstick.needs, yardstick.summarise, ("pareto",)),
     Section("regime", regime.needs, regime.summarise),
+    Section("rig", rig.needs, rig.summarise),
 )
 
 

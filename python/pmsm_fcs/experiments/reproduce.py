@@ -27,6 +27,7 @@ from . import (
     pareto,
     plan,
     regime,
+    rig,
     robustness,
     scenarios,
     sensitivity,
@@ -43,9 +44,10 @@ STUDIES = (
     ("sensitivity", sensitivity),
     ("yardstick", yardstick),
     ("regime", regime),
+    ("rig", rig),
 )
 #: The studies whose runs are ensembles (agreement counts decisions of single runs).
-ENSEMBLE_STUDIES = ("pareto", "robustness", "sensitivity", "yardstick", "regime")
+ENSEMBLE_STUDIES = ("pareto", "robustness", "sensitivity", "yardstick", "regime", "rig")
 
 
 def check_ensemble(n: Any, seed: Any) -> None:
@@ -207,6 +209,10 @@ def _write(
 
     files["yardstick"] = yardstick_figure(out_dir / "yardstick.png", res["yardstick"])
     files["regime"] = regime_figure(out_dir / "regime.png", res["regime"])
+    from ..report.figures.step import step_figure, step_summary
+
+    files["foc_step"] = step_figure(out_dir / "foc_step.png")
+    res["foc_step"] = step_summary()
     figures = {k: v[0] for k, v in files.items()}
     elapsed = time.perf_counter() - start
     doc = {
@@ -223,6 +229,7 @@ def _write(
         "scenarios": {n: scenarios.get(n, quick).to_dict() for n in scenarios.names()},
         "runs": records_,
         **{name: res[name] for name, _ in STUDIES},
+        "foc_step": res["foc_step"],
     }
     (out_dir / "results.json").write_text(json.dumps(doc, indent=1))
     run_info = {"executor": executor_text, "engine": res["engine"], "timings": doc["timings"]}

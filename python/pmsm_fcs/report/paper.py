@@ -27,6 +27,8 @@ from ..experiments.paper import (
 from ..experiments.scenarios import SPEED_BAND_RPM, TORQUE_BAND_FRACTION
 from . import agreement, pareto, robustness
 from .findings import findings
+from .rig import CLAIMS, rig_markdown
+from .rig import verdict_text as rig_verdict_text
 from .sensitivity import sensitivity_findings, sensitivity_markdown
 from .tables import (
     EVENT1_HEADER,
@@ -313,6 +315,7 @@ def markdown(
         "from its rig; our simulation has no sensor model (noise, quantisation, encoder "
         f"resolution), so they are {NOISELESS}.\n",
         _table(OFFSET_HEADER, rows),
+        *_rig_cite(studies, ("speed_offset", "torque_offset")),
         f"\nLoad step to 2 N m at {exp.events[0].t_step} s (bands as in section 3):\n",
         _table(
             EVENT1_HEADER, _event_rows(records, "experiment", ("step_up",), PAPER["load_step_exp"])
@@ -320,10 +323,12 @@ def markdown(
     ]
     if "fig8" in figures:
         md.append(f"![load step 2 N m]({figures['fig8']})\n")
+    md += _rig_cite(studies, ("e_max",))
     md += [
         f"## 5. THD at a 50 Hz fundamental: 750 rpm, {thd.load_at(0.0):g} N m, 30 us "
         "(paper Table 4, experiment)\n",
         f"The paper's column is its rig's ({NOISELESS}).\n",
+        *_rig_cite(studies, ("thd50",)),
         _table(
             STEADY_HEADER,
             _steady_rows(records, "thd50hz", "load", THD50HZ, PAPER["thd_exp"], " (rig)"),
@@ -375,6 +380,9 @@ def markdown(
         )
     if "regime" in studies:
         md += regime_markdown(studies["regime"], figures.get("regime"), spent.get("regime"))
+        md += _step_text(studies.get("foc_step"), figures.get("foc_step"))
+    if "rig" in studies:
+        md += rig_markdown(studies["rig"], spent.get("rig"))
     md += [
         "## How the numbers are made\n",
         "Each period k: sample the currents, speed and angle at t_k; every 10th period run "
@@ -395,3 +403,34 @@ def markdown(
         JSON_DOC,
     ]
     return "\n".join(md)
+
+
+def _rig_cite(studies: dict[str, Any], keys: Sequence[str]) -> list[str]:
+    """The rig section's verdicts on these claims, for the tables that mark the paper's
+    rig rows not comparable with the noiseless simulation (nothing without the section)."""
+    texts = [rig_verdict_text(studies.get("rig"), k) for k in keys]
+    if not all(texts):
+        return []
+    return [" ".join(f"{CLAIMS[k]}: {t}." for k, t in zip(keys, texts)) + "\n"]
+
+
+def _step_text(rows: Optional[Sequence[dict]], figure: Optional[str]) -> list[str]:
+    """The FOC step response at the map's lowest pulse number (issue 19 item 1)."""
+    if not rows:
+        return []
+    o = {(r["design"], r["bandwidth_ratio"]): r for r in rows}
+    ratios = sorted({r["bandwidth_ratio"] for r in rows})
+    parts = [
+        f"f_c = {o['discrete', x]['f_c_hz']:.1f} Hz: overshoot "
+        f"{o['discrete', x]['overshoot_pct']:.1f} % (discrete design) against "
+        f"{o['continuous', x]['overshoot_pct']:.1f} % (continuous-time PI, kp = w_c L = "
+        f"{o['continuous', x]['kp']:.2f}, ki = w_c R = {o['continuous', x]['ki']:.0f})"
+        for x in ratios
+    ]
+    return [
+        f"FOC's step response at the map's lowest pulse number, f_sw / f_1 = "
+        f"{rows[0]['pulse_number']:g} (i_q* 2 -> 4 A, exact average plant, "
+        "`pmsm_fcs.modulated.step_response`; both with the same delay compensation and "
+        "decoupling, only the PI gains differ): " + "; ".join(parts) + ".\n",
+        f"![FOC step response]({figure})\n" if figure else "",
+    ]
