@@ -34,10 +34,11 @@ ROWS = (
     ("experiment", "im"),
     ("experiment", "im_dc"),
 )
-#: At most this many of the reproduction's members per row: the section's share of the
-#: full run's 300 s budget (16 members of these five rows measured ~50 s of worker CPU
-#: estimated from the quick run; 8 halve it).
-MAX_MEMBERS = 8
+#: At most this many of the reproduction's members per row (quick, full): the section's
+#: share of the full run's 300 s budget. Measured on this machine (2 cores shared): 8
+#: members took 27.0 s of worker CPU in full mode (most of it the records' continuous THD
+#: of the dead-time runs), 4 members 5.3 s in quick mode.
+MAX_MEMBERS = (2, 6)
 
 
 @dataclass(frozen=True)
@@ -80,8 +81,8 @@ def combine(job: RigJob, per: list[dict[str, Any]]) -> dict[str, Any]:
 
 def needs(quick: bool, engine: str, members: tuple[Member, ...], seed: int) -> list[runs.Need]:
     """The rows of :data:`ROWS` at the paper's main period, as ensembles of the first
-    :data:`MAX_MEMBERS` members."""
-    members = members[:MAX_MEMBERS]
+    :data:`MAX_MEMBERS` members (quick, full)."""
+    members = members[: MAX_MEMBERS[0 if quick else 1]]
     return [
         need(RigJob(paper.Job(sc, v, paper.TS_MAIN, quick, engine, False, members, seed)))
         for sc, v in ROWS

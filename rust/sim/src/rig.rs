@@ -81,7 +81,7 @@ impl Encoder {
     /// An encoder of `counts` per mechanical revolution on a motor of `p` pole pairs
     /// (`counts` a multiple of `p`), its speed estimated over `window` [s].
     pub fn new(counts: u32, p: u32, window: f64) -> Result<Self, pmsm_fcs_core::Error> {
-        if counts == 0 || p == 0 || counts % p != 0 {
+        if counts == 0 || p == 0 || !counts.is_multiple_of(p) {
             return Err(pmsm_fcs_core::Error::parameter(
                 "encoder_counts",
                 counts as f64,
