@@ -4,6 +4,7 @@ claims under the stated rig model, each judged by the report's rule
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any, Optional
 
@@ -95,12 +96,30 @@ def rig_markdown(
             f"- **{text}: {c['verdict']}** (under the rig model: {_rel_text(c)}; the paper: "
             f"{c['paper_rel']:+.1f} %{'; ' + c['reason'] if c['reason'] else ''})."
         )
+    md += _quantum(recs, summary)
     md.append(
         "\nThe sizes are not compared, only the directions: the rig's own noise, its "
         "encoder's filtering and its speed-loop gains are not given by the paper, and each "
         "moves the absolute THD and offsets." + _timing(timing) + "\n"
     )
     return md
+
+
+def _quantum(recs: Sequence[dict], summary: Mapping[str, Any]) -> list[str]:
+    """What one count of the encoder's speed estimate does to the PI speed loop's iq*."""
+    rec = find_record(recs, "experiment", "mpcc", "no_load")
+    if rec is None:
+        return []
+    sl = rec["settings"]["speed_loop"]
+    counts = 4 * summary["rig"]["encoder_lines"]
+    dw = 2.0 * math.pi / (counts * sl["ts_s"])
+    return [
+        f"\nOne count of the speed estimate is {dw:.2f} rad/s ({dw * 60 / (2 * math.pi):.1f} "
+        f"rpm); through the PI speed loop's kp = {sl['kp']:.2f} A s/rad it moves iq* by "
+        f"{sl['kp'] * dw:.1f} A at every speed-loop instant where the count difference "
+        "changes: steps of that size in the torque command, the size of the torque "
+        "offsets above."
+    ]
 
 
 def _mean(xs: Sequence[float]) -> str:

@@ -35,8 +35,13 @@ SOURCES: dict[str, str] = {
         "sample (its datasheet's +-0.3 % overall accuracy at 25 A lumps offset, gain and "
         "linearity; a third of it is taken as the sample-to-sample part)"
     ),
-    "adc_bits": "the brief's 12-bit class (the DS1103's parallel ADC channels are 12-bit)",
-    "adc_full_scale": "+-2 i_max of the simulated motor (the sensor's 10 A inverter rating x 2)",
+    "adc_bits": (
+        "the issue's 12-bit class (the DS1103 board has 12-bit parallel ADC channels beside "
+        "16-bit multiplexed ones; which the paper used is not stated)"
+    ),
+    "adc_full_scale": (
+        "twice the simulated motor's i_max (10 A for the paper's motor: its inverter's rating)"
+    ),
     "encoder_lines": (
         "2500 lines (x4 quadrature: 10,000 counts/rev), the common servo-motor encoder "
         "class; the paper does not state its encoder"
