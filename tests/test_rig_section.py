@@ -7,8 +7,7 @@ import pytest
 
 from pmsm_fcs.analysis import verdicts
 from pmsm_fcs.experiments import ensemble, plan, rig
-from pmsm_fcs.report import paper as report_paper
-from pmsm_fcs.report.rig import CLAIMS, rig_markdown
+from pmsm_fcs.report.rig import CLAIMS, cite, rig_markdown
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +39,7 @@ def test_the_rows_run_under_the_rig_and_are_judged_by_the_rule(summary):
     assert "## Rig:" in text and "12 bits over +-20 A" in text and "10000 counts/rev" in text
     for key, claim in CLAIMS.items():
         assert f"{claim}: {s['verdicts'][key]['verdict']}" in text
-    cite = report_paper._rig_cite({"rig": s}, ("thd50",))
+    cited = cite({"rig": s}, ("thd50",))
     want = f'under the rig model of section "Rig": {s["verdicts"]["thd50"]["verdict"]}'
-    assert cite and want in cite[0]
-    assert report_paper._rig_cite({}, ("thd50",)) == []
+    assert cited and want in cited[0]
+    assert cite({}, ("thd50",)) == []

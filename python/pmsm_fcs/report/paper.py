@@ -27,9 +27,10 @@ from ..experiments.paper import (
 from ..experiments.scenarios import SPEED_BAND_RPM, TORQUE_BAND_FRACTION
 from . import agreement, pareto, robustness
 from .findings import findings
-from .rig import CLAIMS, rig_markdown
-from .rig import verdict_text as rig_verdict_text
+from .rig import cite as _rig_cite
+from .rig import rig_markdown
 from .sensitivity import sensitivity_findings, sensitivity_markdown
+from .step import step_markdown as _step_text
 from .tables import (
     EVENT1_HEADER,
     EVENT2_HEADER,
@@ -168,7 +169,23 @@ paper:
   `yardstick`'s `equal_fsw`), `long_wins_up_to_pulse_number` (the largest target up to
   which, at every target, a long horizon has the lower TD with its interval excluding 0;
   `null` if not at the lowest)), `claim`, `long`, `pulses`, `speeds_rpm`, `grid`,
-  `window_periods`, `settle_periods`, `labels`.
+  `window_periods`, `settle_periods`, `labels`;
+- `rig` (the paper's experiment rows under the rig model, spec "The rig model"): `runs`
+  (the rows: `scenario`, `variant`), `records` (as `runs`' entries, their `settings.config`
+  with the rig's keywords: `adc_bits`, `adc_full_scale`, `encoder_counts`,
+  `current_noise_std`, `dead_time`), `periods`, `rig` (`pf.RigModel`'s fields:
+  `current_noise_std`, `adc_bits`, `adc_full_scale` (`null`: 2 i_max), `encoder_lines`,
+  `dead_time`), `assumptions` (the text lines the report prints) and `verdicts` (per claim
+  `thd50`, `speed_offset`, `torque_offset`, `e_max`: `verdict`, `reason`, `diff` (the
+  Welch difference, new - old), `paper_rel` [%]);
+- `foc_step` (FOC's step response at the regime map's lowest pulse number, spec §12): one
+  entry per response of the figure `foc_step.png`: `design` (`discrete`, the controller's
+  own gains, or `continuous`, `kp = w_c L`, `ki = w_c R` given), `bandwidth_ratio`
+  (`f_c ts`), `f_c_hz`, `kp`, `ki` (`null` for the discrete design), `overshoot_pct` (of
+  the 2 -> 4 A step), `ts_s`, `pulse_number`;
+- in `runs` and every study, `f_sw_hz` of a modulated row (`foc`, `deadbeat`,
+  `modulation_limit`) is the plant's leg edges over 6 T, as `Results.metrics()["f_sw"]`;
+  of an FCS row, the state transitions over 6 T.
 Keys are only ever added, never renamed.
 """
 
@@ -403,34 +420,3 @@ def markdown(
         JSON_DOC,
     ]
     return "\n".join(md)
-
-
-def _rig_cite(studies: dict[str, Any], keys: Sequence[str]) -> list[str]:
-    """The rig section's verdicts on these claims, for the tables that mark the paper's
-    rig rows not comparable with the noiseless simulation (nothing without the section)."""
-    texts = [rig_verdict_text(studies.get("rig"), k) for k in keys]
-    if not all(texts):
-        return []
-    return [" ".join(f"{CLAIMS[k]}: {t}." for k, t in zip(keys, texts)) + "\n"]
-
-
-def _step_text(rows: Optional[Sequence[dict]], figure: Optional[str]) -> list[str]:
-    """The FOC step response at the map's lowest pulse number (issue 19 item 1)."""
-    if not rows:
-        return []
-    o = {(r["design"], r["bandwidth_ratio"]): r for r in rows}
-    ratios = sorted({r["bandwidth_ratio"] for r in rows})
-    parts = [
-        f"f_c = {o['discrete', x]['f_c_hz']:.1f} Hz: overshoot "
-        f"{o['discrete', x]['overshoot_pct']:.1f} % (discrete design) against "
-        f"{o['continuous', x]['overshoot_pct']:.1f} % (continuous-time PI, kp = w_c L = "
-        f"{o['continuous', x]['kp']:.2f}, ki = w_c R = {o['continuous', x]['ki']:.0f})"
-        for x in ratios
-    ]
-    return [
-        f"FOC's step response at the map's lowest pulse number, f_sw / f_1 = "
-        f"{rows[0]['pulse_number']:g} (i_q* 2 -> 4 A, exact average plant, "
-        "`pmsm_fcs.modulated.step_response`; both with the same delay compensation and "
-        "decoupling, only the PI gains differ): " + "; ".join(parts) + ".\n",
-        f"![FOC step response]({figure})\n" if figure else "",
-    ]

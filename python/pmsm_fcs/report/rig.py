@@ -152,4 +152,13 @@ def verdict_text(summary: Optional[Mapping[str, Any]], key: str) -> Optional[str
     return f'under the rig model of section "Rig": {summary["verdicts"][key]["verdict"]}'
 
 
-__all__ = ["CLAIMS", "findings", "rig_markdown", "verdict_text", "verdicts"]
+def cite(studies: dict[str, Any], keys: Sequence[str]) -> list[str]:
+    """The rig section's verdicts on these claims, for the tables that mark the paper's
+    rig rows not comparable with the noiseless simulation (nothing without the section)."""
+    texts = [verdict_text(studies.get("rig"), k) for k in keys]
+    if not all(texts):
+        return []
+    return [" ".join(f"{CLAIMS[k]}: {t}." for k, t in zip(keys, texts)) + "\n"]
+
+
+__all__ = ["CLAIMS", "cite", "findings", "rig_markdown", "verdict_text", "verdicts"]
