@@ -94,3 +94,12 @@ def test_the_model_off_leaves_a_noisy_run_bit_identical():
         assert np.array_equal(getattr(lone, name), getattr(off, name)), name
         assert np.array_equal(getattr(lone, name), getattr(both[0], name)), name
     assert not np.array_equal(lone.state, both[1].state)
+
+
+def test_a_bad_rig_is_refused_naming_the_field():
+    for kw, name in ((dict(adc_bits=30), "adc_bits"), (dict(current_noise_std=-1.0),
+                     "current_noise_std"), (dict(dead_time=-1e-6), "dead_time"),
+                     (dict(encoder_lines=0), "encoder_lines"),
+                     (dict(adc_full_scale=0.0), "adc_full_scale")):  # fmt: skip
+        with pytest.raises(ParameterError, match=name):
+            pf.RigModel(**kw)

@@ -26,7 +26,8 @@ from dataclasses import asdict, dataclass
 from typing import Any, Optional
 
 from ..errors import ParameterError
-from .checks import check_finite, check_int, check_positive
+from .checks import check_finite, check_int
+from .parts import SensorConfig
 
 #: Where each default comes from (printed with the rig section's assumptions).
 SOURCES: dict[str, str] = {
@@ -90,18 +91,18 @@ class RigModel:
     dead_time: float = 2e-6
 
     def __post_init__(self) -> None:
-        noise = check_finite("current_noise_std", self.current_noise_std)
-        if noise < 0.0:
-            raise ParameterError(
-                f"current_noise_std = {noise!r} is not allowed: expected a finite number >= 0"
-            )
-        object.__setattr__(self, "current_noise_std", noise)
-        check_int("adc_bits", self.adc_bits, 1, 24)
+        # The sensor part checks its own fields (one set of checks); the rig keeps them as
+        # normalised there.
         check_int("encoder_lines", self.encoder_lines, 1, 2**29)
-        if self.adc_full_scale is not None:
-            object.__setattr__(
-                self, "adc_full_scale", check_positive("adc_full_scale", self.adc_full_scale)
-            )
+        part = SensorConfig(current_noise_std=self.current_noise_std, adc_bits=self.adc_bits,
+                            adc_full_scale=self.adc_full_scale,
+                            encoder_counts=4 * self.encoder_lines)  # fmt: skip
+        object.__setattr__(self, "current_noise_std", float(part.current_noise_std))
+        object.__setattr__(self, "adc_full_scale", part.adc_full_scale)
+        dead = check_finite("dead_time", self.dead_time)
+        if dead < 0.0:
+            raise ParameterError(f"dead_time = {dead!r} is not allowed: expected >= 0 [s]")
+        object.__setattr__(self, "dead_time", dead)
 
     @property
     def encoder_counts(self) -> int:
