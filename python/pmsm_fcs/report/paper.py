@@ -26,6 +26,7 @@ from ..experiments.paper import (
 )
 from ..experiments.scenarios import SPEED_BAND_RPM, TORQUE_BAND_FRACTION
 from . import agreement, pareto, robustness
+from . import rig as rig_report
 from .findings import findings
 from .rig import cite as _rig_cite
 from .rig import rig_markdown
@@ -59,6 +60,7 @@ STUDIES = (
     ("agreement", agreement),
     ("robustness", robustness),
     ("sensitivity", None),
+    ("rig", rig_report),
 )
 
 JSON_DOC = """\
