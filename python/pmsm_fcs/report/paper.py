@@ -26,8 +26,12 @@ from ..experiments.paper import (
 )
 from ..experiments.scenarios import SPEED_BAND_RPM, TORQUE_BAND_FRACTION
 from . import agreement, pareto, robustness
+from . import rig as rig_report
 from .findings import findings
+from .rig import cite as _rig_cite
+from .rig import rig_markdown
 from .sensitivity import sensitivity_findings, sensitivity_markdown
+from .step import step_markdown as _step_text
 from .tables import (
     EVENT1_HEADER,
     EVENT2_HEADER,
@@ -56,6 +60,7 @@ STUDIES = (
     ("agreement", agreement),
     ("robustness", robustness),
     ("sensitivity", None),
+    ("rig", rig_report),
 )
 
 JSON_DOC = """\
@@ -169,7 +174,23 @@ paper:
   `yardstick`'s `equal_fsw`), `long_wins_up_to_pulse_number` (the largest target up to
   which, at every target, a long horizon has the lower TD with its interval excluding 0;
   `null` if not at the lowest)), `claim`, `long`, `pulses`, `speeds_rpm`, `grid`,
-  `window_periods`, `settle_periods`, `labels`.
+  `window_periods`, `settle_periods`, `labels`;
+- `rig` (the paper's experiment rows under the rig model, spec "The rig model"): `runs`
+  (the rows: `scenario`, `variant`), `records` (as `runs`' entries, their `settings.config`
+  with the rig's keywords: `adc_bits`, `adc_full_scale`, `encoder_counts`,
+  `current_noise_std`, `dead_time`), `periods`, `rig` (`pf.RigModel`'s fields:
+  `current_noise_std`, `adc_bits`, `adc_full_scale` (`null`: 2 i_max), `encoder_lines`,
+  `dead_time`), `assumptions` (the text lines the report prints) and `verdicts` (per claim
+  `thd50`, `speed_offset`, `torque_offset`, `e_max`: `verdict`, `reason`, `diff` (the
+  Welch difference, new - old), `paper_rel` [%]);
+- `foc_step` (FOC's step response at the regime map's lowest pulse number, spec §12): one
+  entry per response of the figure `foc_step.png`: `design` (`discrete`, the controller's
+  own gains, or `continuous`, `kp = w_c L`, `ki = w_c R` given), `bandwidth_ratio`
+  (`f_c ts`), `f_c_hz`, `kp`, `ki` (`null` for the discrete design), `overshoot_pct` (of
+  the 2 -> 4 A step), `ts_s`, `pulse_number`;
+- in `runs` and every study, `f_sw_hz` of a modulated row (`foc`, `deadbeat`,
+  `modulation_limit`) is the plant's leg edges over 6 T, as `Results.metrics()["f_sw"]`;
+  of an FCS row, the state transitions over 6 T.
 Keys are only ever added, never renamed.
 """
 
@@ -316,6 +337,7 @@ def markdown(
         "from its rig; our simulation has no sensor model (noise, quantisation, encoder "
         f"resolution), so they are {NOISELESS}.\n",
         _table(OFFSET_HEADER, rows),
+        *_rig_cite(studies, ("speed_offset", "torque_offset")),
         f"\nLoad step to 2 N m at {exp.events[0].t_step} s (bands as in section 3):\n",
         _table(
             EVENT1_HEADER, _event_rows(records, "experiment", ("step_up",), PAPER["load_step_exp"])
@@ -323,10 +345,12 @@ def markdown(
     ]
     if "fig8" in figures:
         md.append(f"![load step 2 N m]({figures['fig8']})\n")
+    md += _rig_cite(studies, ("e_max",))
     md += [
         f"## 5. THD at a 50 Hz fundamental: 750 rpm, {thd.load_at(0.0):g} N m, 30 us "
         "(paper Table 4, experiment)\n",
         f"The paper's column is its rig's ({NOISELESS}).\n",
+        *_rig_cite(studies, ("thd50",)),
         _table(
             STEADY_HEADER,
             _steady_rows(records, "thd50hz", "load", THD50HZ, PAPER["thd_exp"], " (rig)"),
@@ -378,6 +402,9 @@ def markdown(
         )
     if "regime" in studies:
         md += regime_markdown(studies["regime"], figures.get("regime"), spent.get("regime"))
+        md += _step_text(studies.get("foc_step"), figures.get("foc_step"))
+    if "rig" in studies:
+        md += rig_markdown(studies["rig"], spent.get("rig"))
     md += [
         "## How the numbers are made\n",
         "Each period k: sample the currents, speed and angle at t_k; every 10th period run "
