@@ -113,11 +113,13 @@ def optimality(spec: Spec, ctrl: Any, states: dict[str, np.ndarray]) -> dict[str
 
 def cell(motor: Any, horizon: int, lambda_sw: float, budget: int,
          states: dict[str, np.ndarray], wins: dict[str, slice], passes: int = 20,
-         timed: bool = True) -> dict[str, Any]:  # fmt: skip
-    """One row of the table (module docstring)."""
+         timed: bool = True, beam_width: Optional[int] = None) -> dict[str, Any]:  # fmt: skip
+    """One row of the table (module docstring); ``beam_width`` of the budgeted search
+    (default ``_core.DEFAULT_BEAM_WIDTH``; the exact search has none)."""
     kw = dict(strategy="sphere", horizon=horizon, lambda_sw=lambda_sw, cost="l2")
-    ctrl = _core.Controller(motor, node_budget=budget, **kw)
-    exact = _core.Controller(motor, node_budget=_core.MAX_NODE_BUDGET, **kw)
+    width = _core.DEFAULT_BEAM_WIDTH if beam_width is None else beam_width
+    ctrl = _core.Controller(motor, node_budget=budget, beam_width=width, **kw)
+    exact = _core.Controller(motor, node_budget=_core.MAX_NODE_BUDGET, beam_width=0, **kw)
     pairs = [p for sl in wins.values() for p in chain(ctrl, states, sl, exact)]
     evals = np.array([d.total_evaluations for d, _ in pairs], dtype=np.float64)
     hit = np.array([d.budget_hit for d, _ in pairs])
@@ -127,6 +129,7 @@ def cell(motor: Any, horizon: int, lambda_sw: float, budget: int,
         "horizon": horizon,
         "lambda_sw": lambda_sw,
         "node_budget": budget,
+        "beam_width": width,
         "decisions": len(pairs),
         "evaluations": _stats(evals),
         "budget_hit": float(hit.mean()),

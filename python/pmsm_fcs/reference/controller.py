@@ -50,6 +50,7 @@ class Controller(_Searches):
         angle_offset: float = 0.0,
         cost: str = _core.DEFAULT_COST,
         node_budget: Optional[int] = None,
+        beam_width: Optional[int] = None,
     ) -> None:
         m = (
             motor
@@ -101,6 +102,18 @@ class Controller(_Searches):
                 "(MAX_NODE_BUDGET)"
             )
         self.cost, self.node_budget = cost, node_budget
+        if beam_width is None:
+            beam_width = _core.DEFAULT_BEAM_WIDTH
+        if (
+            isinstance(beam_width, bool)
+            or not isinstance(beam_width, int)
+            or not 0 <= beam_width <= _core.MAX_BEAM_WIDTH
+        ):
+            raise ParameterError(
+                f"beam_width = {beam_width!r} is not allowed: expected an integer from 0 "
+                "(no beam) to 64 (MAX_BEAM_WIDTH)"
+            )
+        self.beam_width = beam_width
         self._l2 = cost == "l2"
         # Per-controller constants of eq. 4-5.
         g = ts / m.ld

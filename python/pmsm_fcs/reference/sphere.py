@@ -3,12 +3,14 @@
 bound (partial distance plus the cost-to-go bound of :mod:`.bounds`), a node entered only
 while its bound precedes the incumbent's key, the first radius from the previous sequence
 shifted by one step (its last state re-chosen among the eight when the budget leaves room
-for the first dive), one zero vector per node when ``lambda_sw = 0``, a node budget in
-evaluations, and the least bound left unexplored when the budget stops the search."""
+for the first dive), then the best of a beam (:mod:`.beam`) when ``beam_width > 0``, one
+zero vector per node when ``lambda_sw = 0``, a node budget in evaluations, and the least
+bound left unexplored when the budget stops the search."""
 
 from __future__ import annotations
 
 from ..switching import transitions
+from .beam import beam
 from .bounds import tail_of
 from .order import _add, _best_index, _precedes
 from .params import INF
@@ -73,6 +75,16 @@ class _Sphere:
             if total != INF:
                 best, best_seq = (total, transitions(applied, first), first), tuple(seq)
 
+        def skip_zero(state: int) -> int:
+            return _redundant_zero(state) if dedup else 8
+
+        width = self.beam_width
+        if width > 0 and horizon >= 3 and evals + 8 * width * (horizon - 1) + 8 * horizon <= budget:
+            found, made = beam(self, st, tail, level1, applied, width, best, skip_zero, counts)
+            evals += made
+            if found is not None:
+                best, best_seq = found
+
         def descend(i, state: int, node: tuple[float, float], level: int, root) -> None:
             nonlocal evals, hit, best, best_seq, lower
             acc, bound = node
@@ -110,7 +122,7 @@ class _Sphere:
                         lower = _min(lower, beta[order[n + 1]])
                     return
 
-        skip = _redundant_zero(applied) if dedup else 8
+        skip = skip_zero(applied)
         beta1 = [tail.node(g, 1, j) for j, (_, g, _) in enumerate(level1)]
         order = sorted((beta1[j], n, j) for j, (_, _, n) in enumerate(level1))
         for pos, key in enumerate(order):

@@ -82,6 +82,8 @@ pub(crate) fn read_config(c: &PmsmFcsConfig) -> Result<ControllerConfig, Failure
         cost,
         angle_offset: c.angle_offset,
         node_budget,
+        // The C ABI has no beam field (yet): the core's default.
+        beam_width: core_::DEFAULT_BEAM_WIDTH,
     })
 }
 

@@ -19,6 +19,9 @@ pub const DEFAULT_NODE_BUDGET: u32 = 4_000;
 /// on every closed-loop state measured (`pmsm-fcs bench --sphere-table`).
 pub const MAX_NODE_BUDGET: u32 = 1 << 24;
 
+/// The default beam width of sphere decoding ([`ControllerConfig::beam_width`]).
+pub const DEFAULT_BEAM_WIDTH: u32 = 0;
+
 /// Parameters of a PMSM and its inverter, SI units (paper eq. 1-3, Table 1).
 ///
 /// The controller gets its own copy (its model of the motor), separate from the plant's,
@@ -244,6 +247,12 @@ pub struct ControllerConfig {
     /// `9 * horizon`, so that the warm start and the first dive always fit, and at most
     /// [`MAX_NODE_BUDGET`]. Only `Sphere` reads it; default [`DEFAULT_NODE_BUDGET`].
     pub node_budget: u32,
+    /// Sphere decoding's beam: the nodes per level of the beam whose best sequence is a
+    /// first radius of the search (spec, "Sphere decoding: beam"); 0 (no beam) to
+    /// [`crate::search::MAX_BEAM_WIDTH`]. It runs only when the budget leaves room for its
+    /// most work, `8 beam_width (horizon - 1)`, and the first dive. Only `Sphere` reads it;
+    /// default [`DEFAULT_BEAM_WIDTH`].
+    pub beam_width: u32,
 }
 
 impl ControllerConfig {
@@ -258,6 +267,7 @@ impl ControllerConfig {
             cost: Cost::L1,
             angle_offset: 0.0,
             node_budget: DEFAULT_NODE_BUDGET,
+            beam_width: DEFAULT_BEAM_WIDTH,
         }
     }
 
@@ -279,6 +289,13 @@ impl ControllerConfig {
                 self.node_budget as f64,
                 "an integer of at least 9 x horizon (the warm start and the first dive) and \
                  at most 16777216 (MAX_NODE_BUDGET)",
+            ));
+        }
+        if self.beam_width as usize > crate::search::MAX_BEAM_WIDTH {
+            return Err(Error::parameter(
+                "beam_width",
+                self.beam_width as f64,
+                "an integer from 0 (no beam) to 64 (MAX_BEAM_WIDTH)",
             ));
         }
         if !(self.angle_offset >= 0.0 && self.angle_offset <= 1.0) {

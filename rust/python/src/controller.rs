@@ -164,6 +164,12 @@ impl Decision {
 ///     ``_core.DEFAULT_NODE_BUDGET``; at least ``9 * horizon``, at most
 ///     ``_core.MAX_NODE_BUDGET`` = 2**24): past it the best sequence found is applied and
 ///     the decision has ``budget_hit``, ``lower_bound`` and ``gap``. The others ignore it.
+/// beam_width : int, optional
+///     Sphere decoding's beam: the nodes kept per level by a beam search whose best
+///     sequence is the search's first radius (0: no beam; default
+///     ``_core.DEFAULT_BEAM_WIDTH``; at most ``_core.MAX_BEAM_WIDTH`` = 64). Its work,
+///     at most ``8 * beam_width * (horizon - 1)`` evaluations, counts in ``node_budget``;
+///     it is skipped when that and the first dive do not fit. The others ignore it.
 /// cost : {"l1", "l2"}
 ///     The error measure of the stage cost (spec §4): ``"l1"``, the paper's
 ///     ``|id* - id| + |iq* - iq|`` (default), or ``"l2"``, the squared error
@@ -249,6 +255,8 @@ pub fn register_tables(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_IM_COST", ImCost::DEFAULT.name())?;
     m.add("DEFAULT_NODE_BUDGET", core_::DEFAULT_NODE_BUDGET)?;
     m.add("MAX_NODE_BUDGET", core_::MAX_NODE_BUDGET)?;
+    m.add("DEFAULT_BEAM_WIDTH", core_::DEFAULT_BEAM_WIDTH)?;
+    m.add("MAX_BEAM_WIDTH", core_::MAX_BEAM_WIDTH)?;
     Ok(())
 }
 
@@ -281,8 +289,8 @@ impl Controller {
 impl Controller {
     #[new]
     #[pyo3(
-        signature = (motor, ts=30e-6, strategy=Strategy::Im, horizon=None, lambda_sw=0.0, im_cost=ImCost::Terminal, angle_offset=0.0, cost=core_::Cost::L1, node_budget=None),
-        text_signature = "(motor, ts=30e-6, strategy=\"im\", horizon=None, lambda_sw=0.0, im_cost=\"terminal\", angle_offset=0.0, cost=\"l1\", node_budget=None)"
+        signature = (motor, ts=30e-6, strategy=Strategy::Im, horizon=None, lambda_sw=0.0, im_cost=ImCost::Terminal, angle_offset=0.0, cost=core_::Cost::L1, node_budget=None, beam_width=None),
+        text_signature = "(motor, ts=30e-6, strategy=\"im\", horizon=None, lambda_sw=0.0, im_cost=\"terminal\", angle_offset=0.0, cost=\"l1\", node_budget=None, beam_width=None)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -295,6 +303,7 @@ impl Controller {
         #[pyo3(from_py_with = args::angle_offset)] angle_offset: f64,
         #[pyo3(from_py_with = cost_arg)] cost: core_::Cost,
         node_budget: Option<&Bound<'_, PyAny>>,
+        beam_width: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let motor = MotorParams::from_any(motor)?;
         let horizon = match horizon {
@@ -320,6 +329,16 @@ impl Controller {
                 "an integer of at least 9 x horizon, at most 2**24 (MAX_NODE_BUDGET)",
             )? as u32,
         };
+        let beam_width = match beam_width {
+            None => core_::DEFAULT_BEAM_WIDTH,
+            Some(w) => args::int_in(
+                w,
+                "beam_width",
+                0,
+                core_::MAX_BEAM_WIDTH as i64,
+                "an integer from 0 (no beam) to 64 (MAX_BEAM_WIDTH)",
+            )? as u32,
+        };
         let config = ControllerConfig {
             ts,
             strategy,
@@ -329,6 +348,7 @@ impl Controller {
             cost,
             angle_offset,
             node_budget,
+            beam_width,
         };
         let inner = core_::Controller::new(motor, config).map_err(to_py)?;
         Ok(Self { inner })
@@ -474,6 +494,11 @@ impl Controller {
     #[getter]
     fn node_budget(&self) -> u32 {
         self.inner.config().node_budget
+    }
+    /// Sphere decoding's beam width (0: no beam).
+    #[getter]
+    fn beam_width(&self) -> u32 {
+        self.inner.config().beam_width
     }
     #[getter]
     fn angle_offset(&self) -> f64 {

@@ -3,6 +3,7 @@
 //! Every strategy is built on one primitive, [`Tree::expand`]: predict the eight
 //! children of a node and cost them, counting each evaluation as it is made.
 
+mod beam;
 mod bnb;
 mod bounds;
 mod full;
@@ -10,12 +11,13 @@ mod im;
 mod single;
 mod sphere;
 
+pub use beam::MAX_BEAM_WIDTH;
 pub use bnb::decide_bnb;
 pub use bounds::Tail;
 pub use full::{decide_full, decide_full_with};
 pub use im::{decide_im, decide_im_inline};
 pub use single::decide_single;
-pub use sphere::decide_sphere;
+pub use sphere::{decide_sphere, decide_sphere_beam};
 
 pub use crate::cost::Children;
 

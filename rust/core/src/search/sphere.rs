@@ -57,13 +57,13 @@
 //! when the search finished or proved the incumbent optimal anyway. If no feasible
 //! sequence was found by then the limit fallback applies and `limited` is set.
 
+use super::beam::{beam, Key, MAX_BEAM_WIDTH};
 use super::{finish, first_in_order, min, min8, precedes, Counts, Outcome, Tail, Tree};
 use crate::params::MAX_HORIZON;
 use crate::switching::{transitions, N_STATES};
 use nalgebra::Vector2;
 
-/// A complete sequence's key in the order of spec §4; `(inf, MAX, MAX)` before any.
-type Key = (f64, u32, usize);
+/// No sequence yet: after every key of spec §4.
 const NONE: Key = (f64::INFINITY, u32::MAX, usize::MAX);
 
 /// The indices 0..8 sorted by `key` (insertion sort: eight elements, no allocation).
@@ -216,13 +216,29 @@ impl<const H: usize> Search<'_, '_, H> {
 
 /// The sphere decoder's decision at horizon H (1 to 10), warm-started from `previous`
 /// (the previous decision's sequence; fewer than two states: no warm start), within
-/// `budget` evaluations. `dedup`: `lambda_sw = 0` (see the module docstring).
+/// `budget` evaluations. `dedup`: `lambda_sw = 0` (see the module docstring). No beam:
+/// [`decide_sphere_beam`] with width 0.
 pub fn decide_sphere<const H: usize>(
     tree: &Tree<'_, H>,
     i1: Vector2<f64>,
     applied: usize,
     previous: &[u8],
     budget: u32,
+    dedup: bool,
+) -> Outcome {
+    decide_sphere_beam(tree, i1, applied, previous, budget, 0, dedup)
+}
+
+/// [`decide_sphere`] whose first radius is also the best sequence of a beam of `width`
+/// nodes per level ([`super::beam`]), run after the warm start when `width > 0`, `H >= 3`
+/// and the budget leaves room for the beam's most work and the first dive after it.
+pub fn decide_sphere_beam<const H: usize>(
+    tree: &Tree<'_, H>,
+    i1: Vector2<f64>,
+    applied: usize,
+    previous: &[u8],
+    budget: u32,
+    width: u32,
     dedup: bool,
 ) -> Outcome {
     let mut counts = Counts::default();
@@ -253,11 +269,47 @@ pub fn decide_sphere<const H: usize>(
             s.best_seq = seq;
         }
     }
-    let skip = if dedup {
-        redundant_zero(applied)
-    } else {
-        N_STATES
+    let skip_zero = |state: usize| {
+        if dedup {
+            redundant_zero(state)
+        } else {
+            N_STATES
+        }
     };
+    let dive = N_STATES as u32 * H as u32;
+    let most = N_STATES as u32 * width * (H as u32).saturating_sub(1);
+    if width > 0 && H >= 3 && s.evaluations + most + dive <= budget {
+        let width = (width as usize).min(MAX_BEAM_WIDTH);
+        let found = if tree.cost.saturate {
+            beam::<H, true>(
+                tree,
+                &s.tail,
+                &level1,
+                applied,
+                width,
+                s.best,
+                skip_zero,
+                &mut s.counts,
+            )
+        } else {
+            beam::<H, false>(
+                tree,
+                &s.tail,
+                &level1,
+                applied,
+                width,
+                s.best,
+                skip_zero,
+                &mut s.counts,
+            )
+        };
+        s.evaluations += found.evaluations;
+        if let Some((key, seq)) = found.best {
+            s.best = key;
+            s.best_seq = seq;
+        }
+    }
+    let skip = skip_zero(applied);
     let beta1: [f64; N_STATES] = core::array::from_fn(|j| s.tail.node(level1.g[j], 1, j));
     let key1 = |j: usize| (beta1[j], transitions(applied, j), j);
     let order = sorted_by(key1);
