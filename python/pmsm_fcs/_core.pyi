@@ -19,6 +19,8 @@ DEFAULT_COST: str
 DEFAULT_IM_COST: str
 DEFAULT_NODE_BUDGET: int
 MAX_NODE_BUDGET: int
+DEFAULT_BEAM_WIDTH: int
+MAX_BEAM_WIDTH: int
 __all__ = [
     "CurrentEnvs",
     "MODULATED_STRATEGIES",
@@ -32,6 +34,8 @@ __all__ = [
     "DEFAULT_IM_COST",
     "DEFAULT_NODE_BUDGET",
     "MAX_NODE_BUDGET",
+    "DEFAULT_BEAM_WIDTH",
+    "MAX_BEAM_WIDTH",
     "DEFAULT_SPEED_DIVIDER",
     "DEFAULT_STRATEGY",
     "DEFAULT_SUBSTEPS",
@@ -165,6 +169,7 @@ class Controller:
         angle_offset: float = 0.0,
         cost: str = "l1",
         node_budget: Optional[int] = None,
+        beam_width: Optional[int] = None,
     ) -> Controller: ...
     def decide(
         self,
@@ -221,6 +226,8 @@ class Controller:
     def cost(self) -> str: ...
     @property
     def node_budget(self) -> int: ...
+    @property
+    def beam_width(self) -> int: ...
     @property
     def simd_level(self) -> str: ...
     @property
