@@ -60,3 +60,13 @@ def test_the_sphere_rows_of_the_bench_carry_the_certificate():
     (r,) = doc["strategies"]
     assert set(r["gap"]) == {"mean", "p99", "worst", "share_positive"}
     assert r["unflagged"] == 0 and 0.0 <= r["suboptimal"] <= r["gap"]["share_positive"] + 1e-12
+
+
+def test_the_beam_rows_carry_their_width(states):
+    rows = sphere.beams(states, [(300, 4)], horizon=6, length=20, passes=1)
+    assert len(rows) == len(sphere.lambdas(_core.MotorParams.paper()))
+    assert all(r["beam_width"] == 4 and r["node_budget"] == 300 for r in rows)
+    assert all(r["unflagged"] == 0 and r["evaluations"]["max"] <= 300 for r in rows)
+    assert "| 300, K = 4 |" in sphere.format_rows(rows)
+    (default,) = sphere.frontier(states, budgets=(300,), horizon=6, length=20, passes=1)[:1]
+    assert default["beam_width"] == _core.DEFAULT_BEAM_WIDTH

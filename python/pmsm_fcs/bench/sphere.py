@@ -1,7 +1,9 @@
 """Sphere decoding's optimality in the bench: the certificate of every decision on the
 recorded states (:func:`optimality`, in each sphere row of the JSON), and the honest table
 (:func:`table`, ``pmsm-fcs bench --sphere-table``): how often the budgeted search is not
-optimal, how far from the optimum it says it may be, and what it costs.
+optimal, how far from the optimum it says it may be, and what it costs; with the budget's
+frontier at N = 10 (:func:`frontier`) and the beam's (:func:`beams`, rows with
+``beam_width``).
 
 For each horizon N and switching weight of the reproduction's grid (``lambda_sw = c di_1``,
 :data:`pmsm_fcs.experiments.pareto.C_GRID` at ``ts = 30 us``), sphere decoding with the l2
@@ -176,15 +178,33 @@ def frontier(states: dict[str, np.ndarray], budgets=(500, 1000, 2000, 4000, 8000
              horizon: int = 10, length: int = 200, passes: int = 20,
              say: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:  # fmt: skip
     """How the budget trades time against optimality at one horizon: the cell at each
-    budget and each lambda of the grid."""
+    budget (the default beam width) and each lambda of the grid."""
+    return beams(states, [(b, None) for b in budgets], horizon, length, passes, say)
+
+
+#: The beam settings measured at N = 10 (``node_budget``, ``beam_width``): at the default
+#: budget, and below it for about the time of the search alone.
+BEAMS = ((4000, 16), (4000, 24), (4000, 32), (3000, 24), (2500, 24))
+
+
+def beams(states: dict[str, np.ndarray], settings=BEAMS, horizon: int = 10,
+          length: int = 200, passes: int = 20,
+          say: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:  # fmt: skip
+    """The beam at one horizon: the cell at each (budget, beam width; None: the default)
+    and each lambda of the grid."""
     motor = _core.MotorParams.paper()
     wins = windows(states, length)
     rows = []
-    for b in budgets:
+    for b, k in settings:
         for lam in lambdas(motor):
-            say(f"sphere frontier: budget {b}, lambda_sw = {lam:.3f}")
-            rows.append(cell(motor, horizon, lam, b, states, wins, passes))
+            say(f"sphere at N = {horizon}: budget {b}, beam_width {k}, lambda_sw = {lam:.3f}")
+            rows.append(cell(motor, horizon, lam, b, states, wins, passes, beam_width=k))
     return rows
+
+
+def _budget(r: dict[str, Any]) -> str:
+    k = r.get("beam_width", 0)
+    return f"{r['node_budget']}" if not k else f"{r['node_budget']}, K = {k}"
 
 
 def format_rows(rows: list[dict[str, Any]]) -> str:
@@ -199,7 +219,7 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
         t = r.get("time_state_min_ns") or r.get("time_ns")
         tt = " / ".join(f"{t[k] / 1e3:.1f}" for k in ("mean", "p99", "p99_9", "max")) if t else "-"
         lines.append(
-            f"| {r['horizon']} | {r['lambda_sw']:.3f} | {r['node_budget']} | "
+            f"| {r['horizon']} | {r['lambda_sw']:.3f} | {_budget(r)} | "
             f"{e['mean']:.0f} / {e['p99']:.0f} / {e['p99_9']:.0f} / {e['max']:.0f} | {tt} | "
             f"{100 * r['budget_hit']:.1f} % | {100 * r['suboptimal']:.1f} % | "
             f"{100 * g['mean']:.2f} % / {100 * g['worst']:.1f} % |"
@@ -222,6 +242,7 @@ def run(quick: bool = False, say: Callable[[str], None] = lambda s: None) -> dic
         "passes": passes,
         "rows": table(states, length=length, passes=passes, say=say),
         "frontier": frontier(states, length=length, passes=passes, say=say),
+        "beam": beams(states, length=length, passes=passes, say=say),
     }
 
 
@@ -234,6 +255,11 @@ def format_section(doc: dict[str, Any]) -> str:
         + format_rows(t["rows"])
         + "\n\nthe budget at N = 10:\n"
         + format_rows(t["frontier"])
+        + (
+            "\n\nthe beam at N = 10 (budget, K = beam_width):\n" + format_rows(t["beam"])
+            if "beam" in t
+            else ""
+        )
     )
 
 

@@ -32,11 +32,10 @@ pub use modulated::{
     ModulatedConfig, ModulatedController, ModulatedStep, ModulatedStrategy, VoltageLimit,
 };
 pub use modulator::Modulator;
-pub use params::DEFAULT_BEAM_WIDTH;
 pub use params::{
     ControllerConfig, Cost, Error, ImCost, MotorParams, Strategy, DEFAULT_NODE_BUDGET, MAX_HORIZON,
     MAX_NODE_BUDGET,
 };
-pub use search::MAX_BEAM_WIDTH;
+pub use params::{DEFAULT_BEAM_WIDTH, MAX_BEAM_WIDTH};
 pub use search::{Decision, Outcome};
 pub use speed::{Eso, SpeedPi};

@@ -19,8 +19,12 @@ pub const DEFAULT_NODE_BUDGET: u32 = 4_000;
 /// on every closed-loop state measured (`pmsm-fcs bench --sphere-table`).
 pub const MAX_NODE_BUDGET: u32 = 1 << 24;
 
-/// The default beam width of sphere decoding ([`ControllerConfig::beam_width`]).
+/// The default beam width of sphere decoding ([`ControllerConfig::beam_width`]): no beam
+/// (measured in docs/sphere-decoding.md, "The beam").
 pub const DEFAULT_BEAM_WIDTH: u32 = 0;
+
+/// The largest beam width a controller accepts ([`ControllerConfig::beam_width`]).
+pub const MAX_BEAM_WIDTH: usize = 64;
 
 /// Parameters of a PMSM and its inverter, SI units (paper eq. 1-3, Table 1).
 ///
@@ -249,7 +253,7 @@ pub struct ControllerConfig {
     pub node_budget: u32,
     /// Sphere decoding's beam: the nodes per level of the beam whose best sequence is a
     /// first radius of the search (spec, "Sphere decoding: beam"); 0 (no beam) to
-    /// [`crate::search::MAX_BEAM_WIDTH`]. It runs only when the budget leaves room for its
+    /// [`MAX_BEAM_WIDTH`]. It runs only when the budget leaves room for its
     /// most work, `8 beam_width (horizon - 1)`, and the first dive. Only `Sphere` reads it;
     /// default [`DEFAULT_BEAM_WIDTH`].
     pub beam_width: u32,
@@ -291,7 +295,7 @@ impl ControllerConfig {
                  at most 16777216 (MAX_NODE_BUDGET)",
             ));
         }
-        if self.beam_width as usize > crate::search::MAX_BEAM_WIDTH {
+        if self.beam_width as usize > MAX_BEAM_WIDTH {
             return Err(Error::parameter(
                 "beam_width",
                 self.beam_width as f64,

@@ -21,12 +21,9 @@
 //! better), where on its own it spends much of it on a first dive that hugs the greedy path.
 
 use super::{first_in_order, min8, precedes, Counts, Tail, Tree};
-use crate::params::MAX_HORIZON;
+use crate::params::{MAX_BEAM_WIDTH, MAX_HORIZON};
 use crate::switching::{transitions, N_STATES};
 use nalgebra::Vector2;
-
-/// The largest beam width a controller accepts ([`crate::ControllerConfig::beam_width`]).
-pub const MAX_BEAM_WIDTH: usize = 64;
 
 /// A complete sequence's key in the order of spec §4 (cost, transitions of `u_1`, `u_1`).
 pub type Key = (f64, u32, usize);

@@ -11,7 +11,6 @@ mod im;
 mod single;
 mod sphere;
 
-pub use beam::MAX_BEAM_WIDTH;
 pub use bnb::decide_bnb;
 pub use bounds::Tail;
 pub use full::{decide_full, decide_full_with};

@@ -57,9 +57,9 @@
 //! when the search finished or proved the incumbent optimal anyway. If no feasible
 //! sequence was found by then the limit fallback applies and `limited` is set.
 
-use super::beam::{beam, Key, MAX_BEAM_WIDTH};
+use super::beam::{beam, Key};
 use super::{finish, first_in_order, min, min8, precedes, Counts, Outcome, Tail, Tree};
-use crate::params::MAX_HORIZON;
+use crate::params::{MAX_BEAM_WIDTH, MAX_HORIZON};
 use crate::switching::{transitions, N_STATES};
 use nalgebra::Vector2;
 
