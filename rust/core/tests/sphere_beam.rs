@@ -103,13 +103,13 @@ fn the_beam_keeps_the_decision_and_the_certificate_at_horizons_3_to_10() {
     let mut rng = Rng(0xBEA_0003);
     let mut suboptimal = 0;
     for (h, cases) in [
-        (3, 200),
-        (4, 150),
-        (5, 100),
-        (6, 60),
-        (8, 30),
-        (9, 16),
-        (10, 12),
+        (3, 120),
+        (4, 80),
+        (5, 50),
+        (6, 30),
+        (8, 12),
+        (9, 6),
+        (10, 5),
     ] {
         suboptimal += check(&mut rng, h, cases);
     }

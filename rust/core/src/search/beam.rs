@@ -90,6 +90,37 @@ impl Level {
     }
 }
 
+/// The node of child `k` (of `children`, at step `level`) below the path `path`, with its
+/// partial distance and bound.
+#[inline(always)]
+fn child(
+    path: &[u8; MAX_HORIZON],
+    level: usize,
+    k: usize,
+    children: &super::Children,
+    (acc, beta): (f64, f64),
+) -> Node {
+    let mut path = *path;
+    path[level - 1] = k as u8;
+    let i = Vector2::new(children.i_d[k], children.i_q[k]);
+    Node {
+        i,
+        state: k as u8,
+        acc,
+        beta,
+        path,
+    }
+}
+
+/// Where the beam starts: the level-1 children of `applied`, the width (1 to
+/// [`MAX_BEAM_WIDTH`]) and the incumbent's key.
+pub struct Root<'c> {
+    pub level1: &'c super::Children,
+    pub applied: usize,
+    pub width: usize,
+    pub incumbent: Key,
+}
+
 /// The beam's incumbent, and the work it made.
 pub struct Found<const H: usize> {
     /// The best complete sequence's key if it precedes the incumbent given, and the sequence.
@@ -97,20 +128,21 @@ pub struct Found<const H: usize> {
     pub evaluations: u32,
 }
 
-/// The beam of width `width` (1 to [`MAX_BEAM_WIDTH`]) below the level-1 children
-/// `level1` of `applied`, pruned against the incumbent key `incumbent`; `skip_zero(state)`
-/// is the zero vector not to enter below a node in `state` ([`N_STATES`]: none).
-#[allow(clippy::too_many_arguments)] // the search's state, passed in pieces
+/// The beam from `root`, pruned against its incumbent; `skip_zero(state)` is the zero vector
+/// not to enter below a node in `state` ([`N_STATES`]: none).
 pub fn beam<const H: usize, const SAT: bool>(
     tree: &Tree<'_, H>,
     tail: &Tail,
-    level1: &super::Children,
-    applied: usize,
-    width: usize,
-    incumbent: Key,
+    root: Root<'_>,
     skip_zero: impl Fn(usize) -> usize,
     counts: &mut Counts,
 ) -> Found<H> {
+    let Root {
+        level1,
+        applied,
+        width,
+        incumbent,
+    } = root;
     let mut best = incumbent;
     let mut found: Option<[u8; H]> = None;
     let mut evaluations = 0u32;
@@ -124,19 +156,9 @@ pub fn beam<const H: usize, const SAT: bool>(
     for j in 0..N_STATES {
         let beta = tail.node(level1.g[j], 1, j);
         if j != skip && inside(beta, j, best) {
-            let mut path = [0; MAX_HORIZON];
-            path[0] = j as u8;
-            let i = Vector2::new(level1.i_d[j], level1.i_q[j]);
-            let (state, acc) = (j as u8, level1.g[j]);
             cur.offer(
                 width,
-                Node {
-                    i,
-                    state,
-                    acc,
-                    beta,
-                    path,
-                },
+                child(&[0; MAX_HORIZON], 1, j, level1, (level1.g[j], beta)),
             );
         }
     }
@@ -177,19 +199,9 @@ pub fn beam<const H: usize, const SAT: bool>(
             }
             for k in 0..N_STATES {
                 if beta[k] < cut && inside(beta[k], root, best) {
-                    let mut path = node.path;
-                    path[level - 1] = k as u8;
-                    let i = Vector2::new(children.i_d[k], children.i_q[k]);
-                    let (state, acc, beta) = (k as u8, acc[k], beta[k]);
                     next.offer(
                         width,
-                        Node {
-                            i,
-                            state,
-                            acc,
-                            beta,
-                            path,
-                        },
+                        child(&node.path, level, k, &children, (acc[k], beta[k])),
                     );
                 }
             }

@@ -57,7 +57,7 @@
 //! when the search finished or proved the incumbent optimal anyway. If no feasible
 //! sequence was found by then the limit fallback applies and `limited` is set.
 
-use super::beam::{beam, Key};
+use super::beam::{beam, Key, Root};
 use super::{finish, first_in_order, min, min8, precedes, Counts, Outcome, Tail, Tree};
 use crate::params::{MAX_BEAM_WIDTH, MAX_HORIZON};
 use crate::switching::{transitions, N_STATES};
@@ -280,28 +280,16 @@ pub fn decide_sphere_beam<const H: usize>(
     let most = N_STATES as u32 * width * (H as u32).saturating_sub(1);
     if width > 0 && H >= 3 && s.evaluations + most + dive <= budget {
         let width = (width as usize).min(MAX_BEAM_WIDTH);
+        let root = |incumbent| Root {
+            level1: &level1,
+            applied,
+            width,
+            incumbent,
+        };
         let found = if tree.cost.saturate {
-            beam::<H, true>(
-                tree,
-                &s.tail,
-                &level1,
-                applied,
-                width,
-                s.best,
-                skip_zero,
-                &mut s.counts,
-            )
+            beam::<H, true>(tree, &s.tail, root(s.best), skip_zero, &mut s.counts)
         } else {
-            beam::<H, false>(
-                tree,
-                &s.tail,
-                &level1,
-                applied,
-                width,
-                s.best,
-                skip_zero,
-                &mut s.counts,
-            )
+            beam::<H, false>(tree, &s.tail, root(s.best), skip_zero, &mut s.counts)
         };
         s.evaluations += found.evaluations;
         if let Some((key, seq)) = found.best {
