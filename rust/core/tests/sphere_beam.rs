@@ -32,16 +32,7 @@ fn check(rng: &mut Rng, horizon: usize, cases: usize) -> usize {
             rng.motor()
         };
         let near = case % 4 < 2;
-        let i_max = motor.i_max;
-        let m = Measurement {
-            i_d: rng.range(-1.0, 1.0) * if near { 0.3 * i_max } else { 16.0 },
-            i_q: rng.range(-1.0, 1.0) * if near { 0.8 * i_max } else { 16.0 },
-            theta_e: rng.range(-50.0, 50.0),
-            w_e: rng.range(-2200.0, 2200.0),
-            i_d_ref: rng.range(-1.0, 1.0) * if near { 0.2 * i_max } else { 12.0 },
-            i_q_ref: rng.range(-1.0, 1.0) * if near { 0.8 * i_max } else { 12.0 },
-            applied: rng.state(),
-        };
+        let m = rng.measurement(motor.i_max, near);
         let exact = ControllerConfig {
             strategy: Strategy::Sphere,
             horizon,

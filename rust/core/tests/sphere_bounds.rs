@@ -6,7 +6,7 @@
 
 use pmsm_fcs_core::search::{Tail, Tree};
 use pmsm_fcs_core::switching::N_STATES;
-use pmsm_fcs_core::{Controller, ControllerConfig, Cost, Measurement, MotorParams, Strategy};
+use pmsm_fcs_core::{Controller, ControllerConfig, Cost, MotorParams, Strategy};
 
 mod common;
 use common::{Rng, TreeParts};
@@ -69,16 +69,7 @@ fn check<const H: usize>(rng: &mut Rng, cases: usize) -> u64 {
         let c = Controller::new(motor, config).unwrap();
         // Near the operating point (references that can be held) and anywhere (the limit).
         let near = case % 2 == 0;
-        let i_max = motor.i_max;
-        let m = Measurement {
-            i_d: rng.range(-1.0, 1.0) * if near { 0.3 * i_max } else { 16.0 },
-            i_q: rng.range(-1.0, 1.0) * if near { 0.8 * i_max } else { 16.0 },
-            theta_e: rng.range(-50.0, 50.0),
-            w_e: rng.range(-2200.0, 2200.0),
-            i_d_ref: rng.range(-1.0, 1.0) * if near { 0.2 * i_max } else { 12.0 },
-            i_q_ref: rng.range(-1.0, 1.0) * if near { 0.8 * i_max } else { 12.0 },
-            applied: rng.state(),
-        };
+        let m = rng.measurement(motor.i_max, near);
         let parts = TreeParts::<H>::new(&c, &m);
         let tree = parts.tree();
         let tail = Tail::of(&tree);

@@ -33,6 +33,20 @@ impl Rng {
             ..MotorParams::paper()
         }
     }
+
+    /// A random measurement for a motor with limit `i_max`: near the operating point
+    /// (references that can be held) when `near`, anywhere (the limit) otherwise.
+    pub fn measurement(&mut self, i_max: f64, near: bool) -> Measurement {
+        Measurement {
+            i_d: self.range(-1.0, 1.0) * if near { 0.3 * i_max } else { 16.0 },
+            i_q: self.range(-1.0, 1.0) * if near { 0.8 * i_max } else { 16.0 },
+            theta_e: self.range(-50.0, 50.0),
+            w_e: self.range(-2200.0, 2200.0),
+            i_d_ref: self.range(-1.0, 1.0) * if near { 0.2 * i_max } else { 12.0 },
+            i_q_ref: self.range(-1.0, 1.0) * if near { 0.8 * i_max } else { 12.0 },
+            applied: self.state(),
+        }
+    }
 }
 
 use nalgebra::Vector2;
