@@ -36,5 +36,6 @@ pub use params::{
     ControllerConfig, Cost, Error, ImCost, MotorParams, Strategy, DEFAULT_NODE_BUDGET, MAX_HORIZON,
     MAX_NODE_BUDGET,
 };
+pub use params::{DEFAULT_BEAM_WIDTH, MAX_BEAM_WIDTH};
 pub use search::{Decision, Outcome};
 pub use speed::{Eso, SpeedPi};
