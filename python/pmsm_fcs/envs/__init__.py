@@ -5,8 +5,10 @@ Importing this package registers ``pmsm_fcs/CurrentControl-v0``:
 - ``gymnasium.make("pmsm_fcs/CurrentControl-v0", **options)``: one drive,
   :class:`CurrentControlEnv`;
 - ``gymnasium.make_vec("pmsm_fcs/CurrentControl-v0", num_envs=N,
-  vectorization_mode="vector_entry_point", **options)``: N drives stepped in one Rust call,
-  :class:`CurrentControlVectorEnv`.
+  vectorization_mode="vector_entrypoint", **options)``: N drives stepped in one Rust call,
+  :class:`CurrentControlVectorEnv`. gymnasium's own spelling, ``"vector_entry_point"``,
+  works as well (and so does leaving the mode out); the issue's spelling is accepted
+  through :func:`pmsm_fcs.envs.modes.accept_entrypoint_alias`.
 
 The options, observation, reward and timing are described in :class:`CurrentControlEnv`
 and in the spec's section "Reinforcement-learning environments".
@@ -15,10 +17,13 @@ and in the spec's section "Reinforcement-learning environments".
 from __future__ import annotations
 
 from .current import CurrentControlEnv
+from .modes import accept_entrypoint_alias
 from .options import ACTIONS, CURRENT_LIMIT_FACTOR, EnvOptions, gym
 from .vector import CurrentControlVectorEnv
 
 CURRENT_CONTROL = "pmsm_fcs/CurrentControl-v0"
+
+accept_entrypoint_alias()
 
 if CURRENT_CONTROL not in gym.registry:
     gym.register(
