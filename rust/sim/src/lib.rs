@@ -19,6 +19,7 @@
 mod batch;
 mod closed_loop;
 mod control;
+pub mod envs;
 mod expm;
 mod fine;
 mod held;
