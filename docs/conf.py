@@ -10,7 +10,10 @@
   napoleon); the compiled ``pmsm_fcs._core`` gives its own signatures.
 - The gallery by sphinx-gallery, running ``examples/`` and ``examples/fmu/`` (copies made
   by ``sitegen.py`` with a title from each script's first docstring line; the scripts stay
-  plain scripts). ``motulator_drive.py`` needs Python >= 3.12 and motulator: shown, not run.
+  plain scripts). ``motulator_drive.py`` needs Python >= 3.12 and motulator: this
+  configuration runs it in ``target/motulator-venv`` (``scripts/motulator_venv.py`` makes
+  it, the venv of the motulator tests) before the build, and its page shows the figure and
+  output of that run (``sitegen.run_elsewhere``); if it fails, so does the build.
 """
 
 from __future__ import annotations
@@ -24,7 +27,9 @@ from pathlib import Path
 import pmsm_fcs
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from sitegen import write_gallery_sources, write_landing  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+import motulator_venv  # noqa: E402
+from sitegen import ELSEWHERE, run_elsewhere, write_gallery_sources, write_landing  # noqa: E402
 
 project = "pmsm-fcs"
 author = "the pmsm-fcs authors"
@@ -64,15 +69,15 @@ def setup(app) -> None:
 
 
 write_landing()
-_sources = write_gallery_sources()
+_sources = write_gallery_sources(run_elsewhere(str(motulator_venv.ensure())))
 # The examples write their figures here, not into the source tree (they are also shown).
 os.environ.setdefault("PMSM_FCS_EXAMPLE_OUT", tempfile.mkdtemp(prefix="pmsm-fcs-docs-"))
 os.environ.setdefault("MPLBACKEND", "Agg")
 sphinx_gallery_conf = {
     "examples_dirs": [_sources],
     "gallery_dirs": ["gallery"],
-    # Every example runs but motulator's (Python >= 3.12 and motulator, not in this build).
-    "filename_pattern": r"/(?!motulator_drive)[^/]+\.py$",
+    # Every example runs here but those run in another Python above (sitegen.ELSEWHERE).
+    "filename_pattern": r"/(?!(?:" + "|".join(map(re.escape, ELSEWHERE)) + r")$)[^/]+\.py$",
     "abort_on_example_error": True,
     "only_warn_on_example_error": False,
     "download_all_examples": False,

@@ -1,11 +1,9 @@
 """motulator against this project's simulator, in an environment motulator supports.
 
 motulator needs Python >= 3.12; this project's environment may be older (3.11 on CI). So
-the test builds one: a virtual environment of a Python >= 3.12 (``PMSM_FCS_MOTULATOR_PYTHON``
-if set, else pyenv's 3.12/3.13, which this project's machines carry, else ``python3.12`` or
-``python3.13`` on PATH), with motulator from PyPI and this project's wheel, built here with
-maturin. It is kept in ``target/motulator-venv`` (rebuilt when it does not import
-motulator). Without such a Python the test fails and says so: it is never skipped.
+the tests run it in ``target/motulator-venv``, a venv of a Python >= 3.12 with motulator from
+PyPI and this project's wheel, which scripts/motulator_venv.py makes (the documentation build
+uses the same one). Without such a Python the tests fail and say so: they are never skipped.
 
 The check: the same case (paper motor, 1000 rpm held, Ts = 30 us, i_q* stepped) closed
 through motulator's continuous-time PMSM with switching states (``pwm=False, delay=1``)
@@ -15,12 +13,10 @@ period, for single-step and IM.
 
 from __future__ import annotations
 
-import glob
+import importlib.util
 import json
 import os
-import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,31 +25,23 @@ import pytest
 import pmsm_fcs as pf
 
 ROOT = Path(__file__).resolve().parent.parent
-VENV = ROOT / "target" / "motulator-venv"
 W_M = 1000.0 * 2.0 * np.pi / 60.0
 TS = 30e-6
 T_END = 0.03
 
 pytestmark = pytest.mark.slow
-#: The motulator range the adapter supports (``pmsm_fcs.adapters.motulator.SUPPORTED``,
-#: the ``motulator`` extra of pyproject.toml); the venv installs it.
-MOTULATOR_PIN = "motulator>=0.18,<0.19"
 
 
-def _python_for_motulator() -> str:
-    given = os.environ.get("PMSM_FCS_MOTULATOR_PYTHON")
-    if given:
-        return given
-    home = os.path.expanduser("~")
-    found = sorted(glob.glob(f"{home}/.pyenv/versions/3.12.*/bin/python"))
-    found += sorted(glob.glob(f"{home}/.pyenv/versions/3.13.*/bin/python"))
-    found += [p for p in (shutil.which("python3.12"), shutil.which("python3.13")) if p]
-    if not found:
-        pytest.fail(
-            "motulator needs Python >= 3.12 and none was found: set "
-            "PMSM_FCS_MOTULATOR_PYTHON to one, or install it with pyenv (3.12 or 3.13)"
-        )
-    return found[0]
+def _load_motulator_venv():
+    spec = importlib.util.spec_from_file_location(
+        "motulator_venv", ROOT / "scripts" / "motulator_venv.py"
+    )
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+motulator_venv = _load_motulator_venv()
 
 
 def _run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
@@ -63,27 +51,11 @@ def _run(cmd: list[str], **kw) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def motulator_python(tmp_path_factory) -> str:
-    py = VENV / "bin" / "python"
-    probe = (
-        "import importlib.metadata as m; v = tuple(int(x) for x in "
-        "m.version('motulator').split('.')[:2]); assert (0, 18) <= v < (0, 19)"
-    )
-    ok = py.exists() and (
-        subprocess.run([str(py), "-c", probe], capture_output=True).returncode == 0
-    )
-    if not ok:
-        shutil.rmtree(VENV, ignore_errors=True)
-        _run([_python_for_motulator(), "-m", "venv", str(VENV)])
-        _run([str(py), "-m", "pip", "install", "-q", "--upgrade", "pip"])
-        _run([str(py), "-m", "pip", "install", "-q", MOTULATOR_PIN])
-    wheels = tmp_path_factory.mktemp("wheel")
-    _run([sys.executable, "-m", "maturin", "build", "--release", "-q", "--out", str(wheels)],
-         cwd=ROOT)  # fmt: skip
-    (wheel,) = wheels.glob("*.whl")
-    _run([str(py), "-m", "pip", "install", "-q", str(wheel)])  # its dependencies
-    _run([str(py), "-m", "pip", "install", "-q", "--force-reinstall", "--no-deps", str(wheel)])
-    return str(py)
+def motulator_python() -> str:
+    try:
+        return str(motulator_venv.ensure())
+    except motulator_venv.MotulatorVenvError as e:
+        pytest.fail(str(e))
 
 
 MOTULATOR_SIDE = """

@@ -8,6 +8,8 @@ from __future__ import annotations
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("sitegen", ROOT / "docs" / "sitegen.py")
 sitegen = importlib.util.module_from_spec(_spec)
@@ -62,3 +64,58 @@ def test_gallery_copies_get_a_title_from_the_docstring(tmp_path):
     assert lines[:3] == ['"""', title, "=" * len(title)]
     code = src.read_text().split('"""', 2)[2]
     assert (tmp_path / "x.py").read_text().endswith(code)  # the script itself unchanged
+
+
+def _elsewhere_in(tmp_path, monkeypatch, script: str) -> None:
+    """sitegen with one example to run elsewhere, ``examples/x.py`` = ``script``, in a
+    scratch tree (its figures under tmp_path/docs/_generated/figures)."""
+    (tmp_path / "examples").mkdir()
+    (tmp_path / "examples" / "x.py").write_text(script)
+    docs = tmp_path / "docs"
+    monkeypatch.setattr(sitegen, "ROOT", tmp_path)
+    monkeypatch.setattr(sitegen, "DOCS", docs)
+    monkeypatch.setattr(sitegen, "FIGURES", docs / "_generated" / "figures")
+    monkeypatch.setattr(sitegen, "ELSEWHERE", {"x.py": "x.png"})
+
+
+SAVES = '''"""Saves x.png.
+
+Prints three lines.
+"""
+import os, pathlib, sys
+print("line one")
+print()
+print("fine")
+pathlib.Path(os.environ["PMSM_FCS_EXAMPLE_OUT"], "x.png").write_bytes(b"png")
+sys.exit(0)
+'''
+
+
+def test_an_example_run_elsewhere_shows_its_figure_and_output(tmp_path, monkeypatch):
+    import sys
+
+    _elsewhere_in(tmp_path, monkeypatch, SAVES)
+    printed = sitegen.run_elsewhere(sys.executable)
+    assert printed == {"x.py": "line one\n\nfine\n"}
+    assert (tmp_path / "docs" / "_generated" / "figures" / "x.png").read_bytes() == b"png"
+    sitegen._gallery_copy(tmp_path / "examples" / "x.py", tmp_path / "y.py", printed["x.py"])
+    page = (tmp_path / "y.py").read_text()
+    assert page.startswith('"""\nSaves x.png\n===========\n')
+    assert SAVES.split('"""', 2)[2].rstrip("\n") in page  # the script itself unchanged
+    tail = page.split("# %%\n", 1)[1]
+    assert "# .. image:: /_generated/figures/x.png\n" in tail
+    assert "#     line one\n#\n#     fine\n" in tail
+    assert tail.endswith("# sphinx_gallery_thumbnail_path = '_generated/figures/x.png'\n")
+    compile(page, "y.py", "exec")  # still a Python script
+
+
+def test_an_example_run_elsewhere_that_fails_stops_the_build(tmp_path, monkeypatch):
+    import sys
+
+    _elsewhere_in(tmp_path, monkeypatch, SAVES.replace("sys.exit(0)", "sys.exit(3)"))
+    with pytest.raises(RuntimeError, match=r"(?s)examples/x\.py failed .*exit 3.*line one"):
+        sitegen.run_elsewhere(sys.executable)
+    no_figure = SAVES.replace('write_bytes(b"png")', "exists()")
+    (tmp_path / "examples" / "x.py").write_text(no_figure)
+    with pytest.raises(RuntimeError, match="figure x.png missing"):
+        sitegen.run_elsewhere(sys.executable)
