@@ -116,13 +116,15 @@ def measure(reps: int, steps: int) -> dict[str, Any]:
             "single": single_rate(steps, reps),
             "vector": {n: vector_rate(n, steps, reps) for n in SIZES},
         }
+    out["load_average_end"] = os.getloadavg()[0]
     return out
 
 
 def report(r: dict[str, Any]) -> str:
     gem_wall, gem_cpu = r["gem"]
     lines = [
-        f"{r['machine']}, {r['cpus']} CPUs, load average {r['load_average']:.1f}; "
+        f"{r['machine']}, {r['cpus']} CPUs, load average {r['load_average']:.1f} at the "
+        f"start, {r['load_average_end']:.1f} at the end; "
         f"medians of {r['reps']} x {r['steps']} steps",
         "",
         "| environment | drives | steps/s (wall) | vs GEM | steps per CPU-second | vs GEM |",
