@@ -1,12 +1,19 @@
 """A model-mismatch study: the controller believes L, R, psi or J off from the plant's.
 
-Run: python examples/mismatch.py
+Run: python examples/mismatch.py   (writes mismatch.png, the speed through the load
+step for each model, into the current folder or into $PMSM_FCS_EXAMPLE_OUT)
 """
 
-import numpy as np
+import os
 
-import pmsm_fcs as pf
-from pmsm_fcs.simulation import Steps, rad_s_to_rpm, rpm_to_rad_s
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+import pmsm_fcs as pf  # noqa: E402
+from pmsm_fcs.simulation import Steps, rad_s_to_rpm, rpm_to_rad_s  # noqa: E402
 
 plant = pf.MotorParams.paper()
 cases = {
@@ -38,3 +45,17 @@ for name, r in zip(cases, results):
     iq_err = float(np.sqrt(np.mean((steady.i_q - steady.i_q_ref) ** 2)))
     dip = float(np.min(rad_s_to_rpm(r.window(0.15, 0.3).w_m - r.window(0.15, 0.3).w_ref)))
     print(f"{name:27s} {iq_err:15.3f} {dip:16.2f}")
+
+fig, ax = plt.subplots(figsize=(8, 4))
+for name, r in zip(cases, results):
+    w = r.window(0.14, 0.3)
+    ax.plot(w.t, rad_s_to_rpm(w.w_m), label=name, lw=0.8)
+ax.set_xlabel("t [s]")
+ax.set_ylabel("speed [rpm]")
+ax.set_title("IM MPCC through a 5 N m load step at 0.15 s, by controller model", fontsize=10)
+ax.grid(alpha=0.3)
+ax.legend(fontsize=8, ncol=2)
+fig.tight_layout()
+out = os.path.join(os.environ.get("PMSM_FCS_EXAMPLE_OUT", "."), "mismatch.png")
+fig.savefig(out, dpi=110)
+print("wrote", out)

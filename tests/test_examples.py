@@ -39,3 +39,5 @@ def test_example_runs(script, tmp_path):
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert proc.stdout.strip(), "an example should say what it did"
+    # Every example saves its figure there, which the documentation gallery shows.
+    assert [p.stat().st_size > 10_000 for p in tmp_path.glob("*.png")] == [True]
