@@ -382,6 +382,10 @@ class CurrentEnvs:
         current_limit: float,
         num_envs: int,
         action: str = "switching",
+        task: str = "current",
+        w_ref: Optional[float] = None,
+        w_ref_limit: float = 1.0,
+        t_load: float = 0.0,
     ) -> CurrentEnvs: ...
     @property
     def num_envs(self) -> int: ...

@@ -1,6 +1,7 @@
 """Gymnasium environments on this project's Rust plant (``pip install 'pmsm-fcs[envs]'``).
 
-Importing this package registers ``pmsm_fcs/CurrentControl-v0``:
+Importing this package registers ``pmsm_fcs/CurrentControl-v0`` and
+``pmsm_fcs/SpeedControl-v0`` (:class:`SpeedControlEnv`, the mechanical loop too):
 
 - ``gymnasium.make("pmsm_fcs/CurrentControl-v0", **options)``: one drive,
   :class:`CurrentControlEnv`;
@@ -19,9 +20,11 @@ from __future__ import annotations
 from .current import CurrentControlEnv
 from .modes import accept_entrypoint_alias
 from .options import ACTIONS, CURRENT_LIMIT_FACTOR, EnvOptions, gym
+from .speed import SpeedControlEnv, SpeedOptions
 from .vector import CurrentControlVectorEnv
 
 CURRENT_CONTROL = "pmsm_fcs/CurrentControl-v0"
+SPEED_CONTROL = "pmsm_fcs/SpeedControl-v0"
 
 accept_entrypoint_alias()
 
@@ -31,6 +34,8 @@ if CURRENT_CONTROL not in gym.registry:
         entry_point="pmsm_fcs.envs.current:CurrentControlEnv",
         vector_entry_point="pmsm_fcs.envs.vector:make_vec",
     )
+if SPEED_CONTROL not in gym.registry:
+    gym.register(id=SPEED_CONTROL, entry_point="pmsm_fcs.envs.speed:SpeedControlEnv")
 
 __all__ = [
     "ACTIONS",
@@ -39,4 +44,7 @@ __all__ = [
     "CurrentControlEnv",
     "CurrentControlVectorEnv",
     "EnvOptions",
+    "SPEED_CONTROL",
+    "SpeedControlEnv",
+    "SpeedOptions",
 ]

@@ -7,12 +7,12 @@
 
 use crate::errors::{parameter, ArrayShapeError};
 use crate::plant::plant_motor;
-use numpy::{IntoPyArray, PyArray1, PyArrayMethods};
+use numpy::{IntoPyArray, PyArrayMethods};
 use pmsm_fcs_core as core_;
 use pmsm_fcs_sim as sim;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
-use sim::envs::{Action, EnvOptions};
+use sim::envs::{Action, EnvOptions, Task};
 
 /// Drives from which a step releases the GIL: below it the release costs more than the
 /// work it frees (about 20 ns a drive).
@@ -40,6 +40,10 @@ const DETACH_FROM: usize = 256;
 /// num_envs : int
 /// action : str
 ///     ``"switching"`` (states 0..7) or ``"duty"`` (three leg duty cycles in [0, 1]).
+/// task : str
+///     ``"current"`` (the held-speed plant, ``w_m`` its speed) or ``"speed"`` (the free
+///     plant from standstill, tracking ``w_ref``, None: drawn per episode in
+///     ``[-w_ref_limit, w_ref_limit]``, against ``t_load`` [N m]; ``w_m`` unused).
 #[pyclass(module = "pmsm_fcs._core", name = "CurrentEnvs")]
 pub struct CurrentEnvs(sim::envs::CurrentEnvs);
 
@@ -60,16 +64,20 @@ impl CurrentEnvs {
     fn observe<'py>(&self, py: Python<'py>) -> PyResult<Vec<Bound<'py, PyAny>>> {
         let n = self.0.len();
         let o = self.0.observe();
-        Ok(vec![
+        let mut out = vec![
             o.i_dq.into_pyarray(py).reshape([n, 2])?.into_any(),
             o.theta_e.into_pyarray(py).reshape([n, 1])?.into_any(),
-            PyArray1::from_vec(py, vec![o.w_e; n])
-                .reshape([n, 1])?
-                .into_any(),
+            o.w_e.into_pyarray(py).reshape([n, 1])?.into_any(),
             o.ref_dq.into_pyarray(py).reshape([n, 2])?.into_any(),
             o.applied.into_pyarray(py).into_any(),
             o.applied_duty.into_pyarray(py).reshape([n, 3])?.into_any(),
-        ])
+        ];
+        // The speed task's fields follow: `w_m (N, 1)`, `w_ref (N, 1)`.
+        if matches!(self.0.options().task, Task::Speed { .. }) {
+            out.push(o.w_m.into_pyarray(py).reshape([n, 1])?.into_any());
+            out.push(o.w_ref.into_pyarray(py).reshape([n, 1])?.into_any());
+        }
+        Ok(out)
     }
 }
 
@@ -77,7 +85,8 @@ impl CurrentEnvs {
 impl CurrentEnvs {
     #[new]
     #[pyo3(signature = (motor, ts, w_m, i_d_ref, i_q_ref, ref_limit, random_start, max_steps,
-                        cost, lambda_sw, current_limit, num_envs, action="switching"))]
+                        cost, lambda_sw, current_limit, num_envs, action="switching",
+                        task="current", w_ref=None, w_ref_limit=1.0, t_load=0.0))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         #[pyo3(from_py_with = plant_motor)] motor: core_::MotorParams,
@@ -93,8 +102,33 @@ impl CurrentEnvs {
         current_limit: f64,
         num_envs: usize,
         action: &str,
+        task: &str,
+        w_ref: Option<f64>,
+        w_ref_limit: f64,
+        t_load: f64,
     ) -> PyResult<Self> {
-        let plant = sim::Plant::held_speed(motor, ts, w_m).map_err(crate::errors::to_py)?;
+        let (plant, task) = match task {
+            "current" => (sim::Plant::held_speed(motor, ts, w_m), Task::Current),
+            "speed" => {
+                if let Some(w) = w_ref {
+                    finite("w_ref", w, false)?;
+                }
+                let task = Task::Speed {
+                    w_ref,
+                    w_ref_limit: finite("w_ref_limit", w_ref_limit, true)?,
+                    t_load: finite("t_load", t_load, false)?,
+                };
+                (sim::Plant::free(motor, ts, sim::DEFAULT_SUBSTEPS), task)
+            }
+            _ => {
+                return Err(parameter(
+                    "task",
+                    format!("{task:?}"),
+                    "\"current\" or \"speed\"",
+                ))
+            }
+        };
+        let plant = plant.map_err(crate::errors::to_py)?;
         for (name, v) in [("i_d_ref", i_d_ref), ("i_q_ref", i_q_ref)] {
             if let Some(v) = v {
                 finite(name, v, false)?;
@@ -134,6 +168,7 @@ impl CurrentEnvs {
             lambda_sw,
             current_limit: finite("current_limit", current_limit, true)?,
             duty,
+            task,
         };
         let envs = sim::envs::CurrentEnvs::new(plant, options, num_envs).map_err(|_| {
             parameter(

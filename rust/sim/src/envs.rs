@@ -59,10 +59,28 @@ struct Drive {
     legs: Legs,
     /// `(id*, iq*)` of the episode [A].
     reference: [f64; 2],
+    /// The speed reference of the episode (speed task) [mechanical rad/s].
+    w_ref: f64,
     steps: u64,
     /// The episode ended at the last step: the next step resets the drive.
     done: bool,
     rng: SplitMix64,
+}
+
+/// What the drives are rewarded for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Task {
+    /// Track `(id*, iq*)` on a held-speed plant.
+    Current,
+    /// Track the mechanical speed `w_ref` [rad/s] (`None`: drawn per episode in
+    /// `[-w_ref_limit, w_ref_limit]`) against the load torque `t_load` [N m] on a free plant
+    /// (its mechanical loop, spec §7), from standstill. The reward's error is
+    /// `w_ref - w_m`; the episode also terminates when `|w_m|` passes `2 w_ref_limit`.
+    Speed {
+        w_ref: Option<f64>,
+        w_ref_limit: f64,
+        t_load: f64,
+    },
 }
 
 /// What every drive of a [`CurrentEnvs`] shares besides its plant (the binding checks the
@@ -85,6 +103,7 @@ pub struct EnvOptions {
     pub current_limit: f64,
     /// Duty actions (through the edges plant) instead of switching states.
     pub duty: bool,
+    pub task: Task,
 }
 
 /// One drive's action: a switching state (0..=7) or three leg duty cycles in `[0, 1]`.
@@ -94,17 +113,19 @@ pub enum Action {
     Duty([f64; 3]),
 }
 
-/// The drives' observations, one row per drive: `i_dq (N, 2)`, `theta_e (N)`, `w_e` (one
-/// for all: the held speed), `ref_dq (N, 2)`, `applied (N)` (int64, the dtype of
-/// gymnasium's `Discrete`), `applied_duty (N, 3)`, row-major.
+/// The drives' observations, one row per drive: `i_dq (N, 2)`, `theta_e (N)`, `w_e (N)`,
+/// `ref_dq (N, 2)`, `applied (N)` (int64, the dtype of gymnasium's `Discrete`),
+/// `applied_duty (N, 3)`, `w_m (N)` and `w_ref (N)` [mechanical rad/s], row-major.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Observation {
     pub i_dq: Vec<f64>,
     pub theta_e: Vec<f64>,
-    pub w_e: f64,
+    pub w_e: Vec<f64>,
     pub ref_dq: Vec<f64>,
     pub applied: Vec<i64>,
     pub applied_duty: Vec<f64>,
+    pub w_m: Vec<f64>,
+    pub w_ref: Vec<f64>,
 }
 
 /// What one step gives each drive.
@@ -137,8 +158,9 @@ pub struct CurrentEnvs {
 impl CurrentEnvs {
     /// `num_envs` drives at the start of an episode, their generators seeded with 0 until
     /// [`reset`](Self::reset) reseeds them. `plant` is a held-speed plant
-    /// ([`Plant::held_speed`]): its speed is the drives' and the observed `w_e`'s. The
-    /// only failure is a number of drives whose memory cannot be had.
+    /// ([`Plant::held_speed`]) for [`Task::Current`], whose speed is the drives', and a
+    /// free one ([`Plant::free`]) for [`Task::Speed`]. The only failure is a number of
+    /// drives whose memory cannot be had.
     pub fn new(
         plant: Plant,
         options: EnvOptions,
@@ -207,15 +229,21 @@ impl CurrentEnvs {
     pub fn observe(&self) -> Observation {
         let n = self.drives.len();
         let plant = &self.setup.plant;
+        let p = plant.motor().p as f64;
         let mut o = Observation {
             i_dq: Vec::with_capacity(2 * n),
             theta_e: Vec::with_capacity(n),
-            w_e: plant.motor().p as f64 * plant.held_w_m().unwrap_or(0.0),
+            w_e: Vec::with_capacity(n),
             ref_dq: Vec::with_capacity(2 * n),
             applied: Vec::with_capacity(n),
             applied_duty: Vec::with_capacity(3 * n),
+            w_m: Vec::with_capacity(n),
+            w_ref: Vec::with_capacity(n),
         };
         for d in &self.drives {
+            o.w_e.push(p * plant.held_w_m().unwrap_or(d.x.w_m));
+            o.w_m.push(d.x.w_m);
+            o.w_ref.push(d.w_ref);
             o.applied_duty.extend_from_slice(&d.duty);
             o.i_dq.extend_from_slice(&[d.x.i_d, d.x.i_q]);
             o.ref_dq.extend_from_slice(&d.reference);
@@ -232,8 +260,19 @@ impl Setup {
     fn start(&self, d: &mut Drive) {
         let w_m = self.plant.held_w_m().unwrap_or(0.0);
         let l = self.options.ref_limit;
-        for (r, given) in d.reference.iter_mut().zip(self.options.reference) {
-            *r = given.unwrap_or_else(|| d.rng.uniform(-l, l));
+        match self.options.task {
+            Task::Current => {
+                for (r, given) in d.reference.iter_mut().zip(self.options.reference) {
+                    *r = given.unwrap_or_else(|| d.rng.uniform(-l, l));
+                }
+                d.w_ref = w_m;
+            }
+            Task::Speed {
+                w_ref, w_ref_limit, ..
+            } => {
+                d.reference = [0.0; 2];
+                d.w_ref = w_ref.unwrap_or_else(|| d.rng.uniform(-w_ref_limit, w_ref_limit));
+            }
         }
         d.x = PlantState {
             w_m,
@@ -259,9 +298,17 @@ impl Setup {
             return (0.0, false, false);
         }
         let o = &self.options;
+        let (t_load, w_limit) = match o.task {
+            Task::Current => (0.0, f64::INFINITY),
+            Task::Speed {
+                t_load,
+                w_ref_limit,
+                ..
+            } => (t_load, 2.0 * w_ref_limit),
+        };
         let switched = match action {
             Action::State(a) => {
-                self.plant.step(&mut d.x, d.applied, 0.0);
+                self.plant.step(&mut d.x, d.applied, t_load);
                 let n = core_::switching::transitions(d.applied as usize, a as usize);
                 (d.applied, d.duty) = (a, state_duty(a));
                 f64::from(n)
@@ -271,21 +318,35 @@ impl Setup {
                 let gates = centred(d.duty, ts);
                 let period = self
                     .plant
-                    .step_gates(&mut d.x, &mut d.legs, &gates, 0.0, &mut []);
+                    .step_gates(&mut d.x, &mut d.legs, &gates, t_load, &mut []);
                 (d.applied, d.duty) = (centred(a, ts).start_state(), a);
                 0.5 * f64::from(period.edges)
             }
         };
         d.steps += 1;
-        let (e_d, e_q) = (d.reference[0] - d.x.i_d, d.reference[1] - d.x.i_q);
-        let error = if o.l2 {
-            core_::cost::error::<true>(e_d, e_q)
-        } else {
-            core_::cost::error::<false>(e_d, e_q)
+        let error = match o.task {
+            Task::Current => {
+                let (e_d, e_q) = (d.reference[0] - d.x.i_d, d.reference[1] - d.x.i_q);
+                if o.l2 {
+                    core_::cost::error::<true>(e_d, e_q)
+                } else {
+                    core_::cost::error::<false>(e_d, e_q)
+                }
+            }
+            Task::Speed { .. } => {
+                let e = d.w_ref - d.x.w_m;
+                if o.l2 {
+                    e * e
+                } else {
+                    e.abs()
+                }
+            }
         };
         let reward = -(error + o.lambda_sw * switched);
-        // Written so that a NaN current also ends the episode.
-        let inside = d.x.i_d.abs() <= o.current_limit && d.x.i_q.abs() <= o.current_limit;
+        // Written so that a NaN current (or speed) also ends the episode.
+        let inside = d.x.i_d.abs() <= o.current_limit
+            && d.x.i_q.abs() <= o.current_limit
+            && d.x.w_m.abs() <= w_limit;
         let terminated = !inside;
         let truncated = !terminated && d.steps >= o.max_steps;
         d.done = terminated || truncated;
@@ -308,6 +369,7 @@ mod tests {
             lambda_sw: 0.25,
             current_limit: 20.0,
             duty: false,
+            task: Task::Current,
         }
     }
 

@@ -1,0 +1,172 @@
+"""``pmsm_fcs/SpeedControl-v0``: one PMSM with its mechanical loop, speed control by
+switching states, as a ``gymnasium.Env``.
+
+The same Rust environments as the current-control one (``pmsm_fcs._core.CurrentEnvs``,
+``task="speed"``): the free plant of ``pmsm_fcs.run`` (spec §7, paper eq. 1-3), started at
+standstill, with a constant load torque; the agent chooses the switching states directly
+(no speed loop), and the reward is minus the speed error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Optional
+
+import numpy as np
+from gymnasium import spaces  # noqa: E402  (options says how to install gymnasium)
+
+from .. import _core
+from ..errors import ParameterError
+from ..simulation.parts import check_finite, check_int, check_motor, check_positive
+from ..switching import _index
+from .options import CURRENT_LIMIT_FACTOR, FIELDS, drive_seeds, gym
+
+#: The observation fields of the speed task, in the order the Rust environments return
+#: them (the current task's, then the mechanical speed and its reference).
+SPEED_FIELDS = (*FIELDS, "w_m", "w_ref")
+#: The fields observed (the current references and duties are not the speed task's).
+OBSERVED = ("i_dq", "theta_e", "w_e", "applied", "w_m", "w_ref")
+
+
+@dataclass(frozen=True)
+class SpeedOptions:
+    """The checked keyword options of ``pmsm_fcs/SpeedControl-v0``."""
+
+    motor: Any
+    ts: float
+    w_ref: Optional[float]
+    w_ref_limit: float
+    t_load: float
+    max_steps: int
+    cost: str
+    lambda_sw: float
+    current_limit: float
+
+    @classmethod
+    def check(
+        cls,
+        motor: Any = None,
+        ts: float = 30e-6,
+        w_ref: Optional[float] = None,
+        w_ref_limit: float = 1000.0 * math.pi / 30.0,
+        t_load: float = 0.0,
+        max_steps: int = 2000,
+        cost: str = "l1",
+        lambda_sw: float = 0.0,
+        current_limit: Optional[float] = None,
+    ) -> SpeedOptions:
+        motor = _core.MotorParams.paper() if motor is None else check_motor("motor", motor)
+        w_ref_limit = check_positive("w_ref_limit", w_ref_limit)
+        if w_ref is not None:
+            w_ref = check_finite("w_ref", w_ref)
+            if abs(w_ref) > w_ref_limit:
+                raise ParameterError(
+                    f"w_ref = {w_ref!r} is not allowed: expected |w_ref| <= w_ref_limit "
+                    f"= {w_ref_limit!r}"
+                )
+        if cost not in ("l1", "l2"):
+            raise ParameterError(f"cost = {cost!r} is not allowed: expected 'l1' or 'l2'")
+        lambda_sw = check_finite("lambda_sw", lambda_sw)
+        if lambda_sw < 0.0:
+            raise ParameterError(
+                f"lambda_sw = {lambda_sw!r} is not allowed: expected a finite number >= 0"
+            )
+        if current_limit is None:
+            current_limit = CURRENT_LIMIT_FACTOR * float(motor.i_max)
+        return cls(
+            motor=motor,
+            ts=check_positive("ts", ts),
+            w_ref=w_ref,
+            w_ref_limit=w_ref_limit,
+            t_load=check_finite("t_load", t_load),
+            max_steps=check_int("max_steps", max_steps, 1),
+            cost=cost,
+            lambda_sw=lambda_sw,
+            current_limit=check_positive("current_limit", current_limit),
+        )
+
+    def plants(self, num_envs: int) -> Any:
+        """The Rust environments of ``num_envs`` drives."""
+        return _core.CurrentEnvs(
+            self.motor, self.ts, 0.0, None, None, 1.0, False, self.max_steps, self.cost,
+            self.lambda_sw, self.current_limit, check_int("num_envs", num_envs, 1),
+            task="speed", w_ref=self.w_ref, w_ref_limit=self.w_ref_limit,
+            t_load=self.t_load,
+        )  # fmt: skip
+
+    def observation_space(self) -> Any:
+        """One drive's observation (SI units; ``w_m``, ``w_ref`` mechanical rad/s). The
+        bounds: an episode ends once ``|i_d|``, ``|i_q|`` pass ``current_limit`` or
+        ``|w_m|`` passes ``2 w_ref_limit``; the last observation may lie one period's
+        change beyond (paper eq. 1-3 at those limits, bounded from above)."""
+        m, f64 = self.motor, np.float64
+        w = 2.0 * self.w_ref_limit
+        w_e = float(m.p) * w
+        i = self.current_limit
+        slope_i = 2.0 / 3.0 * m.vdc + w_e * m.psi_f + (m.rs + w_e * max(m.ld, m.lq)) * i
+        i_bound = i + 2.0 * self.ts * slope_i / min(m.ld, m.lq)
+        torque = 1.5 * m.p * (m.psi_f + abs(m.ld - m.lq) * i_bound) * i_bound
+        w_bound = w + 2.0 * self.ts * (torque + abs(self.t_load) + m.b * w) / m.j
+        return spaces.Dict(
+            {
+                "i_dq": spaces.Box(-i_bound, i_bound, (2,), f64),
+                "theta_e": spaces.Box(0.0, 2.0 * math.pi, (1,), f64),
+                "w_e": spaces.Box(-m.p * w_bound, m.p * w_bound, (1,), f64),
+                "applied": spaces.Discrete(8),
+                "w_m": spaces.Box(-w_bound, w_bound, (1,), f64),
+                "w_ref": spaces.Box(-self.w_ref_limit, self.w_ref_limit, (1,), f64),
+            }
+        )
+
+
+class SpeedControlEnv(gym.Env):  # type: ignore[misc]
+    """Speed control of one PMSM with its mechanical loop, by switching states.
+
+    Keyword options (all optional): ``motor`` (default the paper's), ``ts`` [s], ``w_ref``
+    [mechanical rad/s] (None: drawn per episode, uniform in ``[-w_ref_limit,
+    w_ref_limit]``), ``w_ref_limit`` (default 1000 rpm), ``t_load`` [N m] (constant, default
+    0), ``max_steps`` (truncation, default 2000), ``cost`` and ``lambda_sw``,
+    ``current_limit`` [A] (termination, default ``2 i_max``).
+
+    The episode starts at standstill (zero currents, ``theta_e = 0``, ``u(0) = V0``, as
+    ``pmsm_fcs.run`` starts). Step k -> k+1: the plant runs the period with ``u(k)`` and
+    the load, and the action becomes ``u(k+1)`` (one period of computation delay). The
+    reward is minus ``|w_ref - w_m(k+1)|`` (``cost="l2"``: its square) less ``lambda_sw``
+    times the leg transitions; the episode terminates when ``|i_d|`` or ``|i_q|`` passes
+    ``current_limit`` or ``|w_m|`` passes ``2 w_ref_limit``.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": []}
+
+    def __init__(self, render_mode: Optional[str] = None, **options: Any) -> None:
+        self.options = SpeedOptions.check(**options)
+        self.render_mode = render_mode
+        self.observation_space = self.options.observation_space()
+        self.action_space = spaces.Discrete(8)
+        self._envs = self.options.plants(1)
+
+    def _obs(self, arrays: Any) -> dict[str, Any]:
+        obs = {n: a[0] for n, a in zip(SPEED_FIELDS, arrays) if n in OBSERVED}
+        obs["applied"] = int(obs["applied"])
+        return obs
+
+    def reset(
+        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
+    ) -> tuple[dict[str, Any], dict[str, Any]]:
+        """A new episode at standstill (the speed reference drawn when not given)."""
+        super().reset(seed=seed)
+        if options:
+            raise ParameterError(f"options = {options!r} is not allowed: expected None or {{}}")
+        return self._obs(self._envs.reset(drive_seeds(self.np_random, 1))), {}
+
+    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        """Run one period; ``action`` (0..7) is applied from the next one."""
+        a = _index("action", action, "a switching state in 0..7", 7)
+        out = self._envs.step(np.array([a], dtype=np.uint8))
+        n = len(SPEED_FIELDS)
+        terminated, truncated = bool(out[n + 1][0]), bool(out[n + 2][0])
+        return self._obs(out[:n]), float(out[n][0]), terminated, truncated, {}
+
+
+__all__ = ["SPEED_FIELDS", "SpeedControlEnv", "SpeedOptions"]
