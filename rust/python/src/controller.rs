@@ -259,6 +259,16 @@ pub fn measurement(
     floats: [&Bound<'_, PyAny>; 6],
     applied: &Bound<'_, PyAny>,
 ) -> PyResult<Measurement> {
+    Ok(Measurement {
+        applied: args::state(applied, "applied")?,
+        ..reals(floats)?
+    })
+}
+
+/// The six real numbers of a measurement (`i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref`,
+/// checked and named as in `decide`), with `applied` = 0: what a modulated controller's
+/// step reads.
+pub fn reals(floats: [&Bound<'_, PyAny>; 6]) -> PyResult<Measurement> {
     let [i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref] = floats;
     Ok(Measurement {
         i_d: args::real(i_d, "i_d")?,
@@ -267,7 +277,7 @@ pub fn measurement(
         w_e: args::real(w_e, "w_e")?,
         i_d_ref: args::real(i_d_ref, "i_d_ref")?,
         i_q_ref: args::real(i_q_ref, "i_q_ref")?,
-        applied: args::state(applied, "applied")?,
+        applied: 0,
     })
 }
 

@@ -6,7 +6,7 @@ use crate::controller::option;
 use crate::errors::{parameter, to_py};
 use crate::params::MotorParams;
 use pmsm_fcs_core as core_;
-use pmsm_fcs_core::{Measurement, ModulatedConfig, ModulatedStrategy, Modulator, VoltageLimit};
+use pmsm_fcs_core::{ModulatedConfig, ModulatedStrategy, Modulator, VoltageLimit};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
@@ -186,15 +186,7 @@ impl ModulatedController {
         i_d_ref: &Bound<'_, PyAny>,
         i_q_ref: &Bound<'_, PyAny>,
     ) -> PyResult<ModulatedStep> {
-        let m = Measurement {
-            i_d: args::real(i_d, "i_d")?,
-            i_q: args::real(i_q, "i_q")?,
-            theta_e: args::real(theta_e, "theta_e")?,
-            w_e: args::real(w_e, "w_e")?,
-            i_d_ref: args::real(i_d_ref, "i_d_ref")?,
-            i_q_ref: args::real(i_q_ref, "i_q_ref")?,
-            applied: 0,
-        };
+        let m = crate::controller::reals([i_d, i_q, theta_e, w_e, i_d_ref, i_q_ref])?;
         Ok(self.inner.step(&m).map_err(to_py)?.into())
     }
 
