@@ -73,3 +73,24 @@ def test_bad_options_name_the_argument():
     env.reset(seed=0)
     with pytest.raises(pf.StateIndexError, match="action = 9"):
         env.unwrapped.step(9)
+
+
+def test_make_vec_gives_the_native_vector_env_equal_to_lone_drives():
+    n, options = 3, dict(t_load=0.5, max_steps=40)
+    venv = gym.make_vec(ID, num_envs=n, vectorization_mode="vector_entrypoint", **options)
+    assert isinstance(venv, pe.SpeedControlVectorEnv) and venv.num_envs == n
+    obs, _ = venv.reset(seed=9)
+    assert venv.observation_space.contains(obs) and set(obs) == set(pe.speed.OBSERVED)
+    assert len(set(obs["w_ref"][:, 0])) == n  # every drive draws its own reference
+    seeds = np.random.default_rng(9).integers(0, 2**63, size=n, dtype=np.int64)  # as drawn
+    lone = [pe.SpeedOptions.check(**options).plants(1) for _ in range(n)]
+    for env, s in zip(lone, seeds):
+        env.reset([int(s)])
+    actions = np.random.default_rng(3).integers(0, 8, (45, n))
+    for a in actions:  # past the truncation at 40: the autoreset runs
+        obs, r, term, trunc, _ = venv.step(a)
+        assert venv.observation_space.contains(obs)
+        for b, env in enumerate(lone):
+            out = env.step(np.array([a[b]], dtype=np.uint8))
+            w_m, reward = out[6][0, 0], out[8][0]
+            assert (obs["w_m"][b, 0], r[b]) == (w_m, reward)

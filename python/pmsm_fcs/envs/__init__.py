@@ -1,7 +1,8 @@
 """Gymnasium environments on this project's Rust plant (``pip install 'pmsm-fcs[envs]'``).
 
 Importing this package registers ``pmsm_fcs/CurrentControl-v0`` and
-``pmsm_fcs/SpeedControl-v0`` (:class:`SpeedControlEnv`, the mechanical loop too):
+``pmsm_fcs/SpeedControl-v0`` (:class:`SpeedControlEnv`, the mechanical loop too, and
+:class:`SpeedControlVectorEnv` through ``make_vec`` as below):
 
 - ``gymnasium.make("pmsm_fcs/CurrentControl-v0", **options)``: one drive,
   :class:`CurrentControlEnv`;
@@ -21,7 +22,7 @@ from .current import CurrentControlEnv
 from .modes import accept_entrypoint_alias
 from .options import ACTIONS, CURRENT_LIMIT_FACTOR, EnvOptions, gym
 from .speed import SpeedControlEnv, SpeedOptions
-from .vector import CurrentControlVectorEnv
+from .vector import CurrentControlVectorEnv, SpeedControlVectorEnv
 
 CURRENT_CONTROL = "pmsm_fcs/CurrentControl-v0"
 SPEED_CONTROL = "pmsm_fcs/SpeedControl-v0"
@@ -35,7 +36,11 @@ if CURRENT_CONTROL not in gym.registry:
         vector_entry_point="pmsm_fcs.envs.vector:make_vec",
     )
 if SPEED_CONTROL not in gym.registry:
-    gym.register(id=SPEED_CONTROL, entry_point="pmsm_fcs.envs.speed:SpeedControlEnv")
+    gym.register(
+        id=SPEED_CONTROL,
+        entry_point="pmsm_fcs.envs.speed:SpeedControlEnv",
+        vector_entry_point="pmsm_fcs.envs.vector:make_speed_vec",
+    )
 
 __all__ = [
     "ACTIONS",
@@ -46,5 +51,6 @@ __all__ = [
     "EnvOptions",
     "SPEED_CONTROL",
     "SpeedControlEnv",
+    "SpeedControlVectorEnv",
     "SpeedOptions",
 ]

@@ -42,6 +42,8 @@ class SpeedOptions:
     cost: str
     lambda_sw: float
     current_limit: float
+    #: The action mode: switching states only.
+    action = "switching"
 
     @classmethod
     def check(
@@ -95,6 +97,10 @@ class SpeedOptions:
             t_load=self.t_load,
         )  # fmt: skip
 
+    def action_space(self) -> Any:
+        """One drive's action: the switching state applied from the next period."""
+        return spaces.Discrete(8)
+
     def observation_space(self) -> Any:
         """One drive's observation (SI units; ``w_m``, ``w_ref`` mechanical rad/s). The
         bounds: an episode ends once ``|i_d|``, ``|i_q|`` pass ``current_limit`` or
@@ -143,7 +149,7 @@ class SpeedControlEnv(gym.Env):  # type: ignore[misc]
         self.options = SpeedOptions.check(**options)
         self.render_mode = render_mode
         self.observation_space = self.options.observation_space()
-        self.action_space = spaces.Discrete(8)
+        self.action_space = self.options.action_space()
         self._envs = self.options.plants(1)
 
     def _obs(self, arrays: Any) -> dict[str, Any]:

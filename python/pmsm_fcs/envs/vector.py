@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import ArrayShapeError, ParameterError
 from .options import FIELDS, EnvOptions, drive_seeds, duty_array, gym
+from .speed import OBSERVED, SPEED_FIELDS, SpeedOptions
 
 try:
     from gymnasium.vector import AutoresetMode
@@ -38,9 +39,13 @@ class CurrentControlVectorEnv(gym.vector.VectorEnv):  # type: ignore[misc]
     """
 
     metadata: dict[str, Any] = {"render_modes": [], **_AUTORESET}
+    #: The options' checker, and the fields the Rust environments return and those observed.
+    _Options: Any = EnvOptions
+    _fields: tuple[str, ...] = FIELDS
+    _observed: tuple[str, ...] = FIELDS
 
     def __init__(self, num_envs: int = 1, render_mode: Optional[str] = None, **options: Any):
-        self.options = EnvOptions.check(**options)
+        self.options = self._Options.check(**options)
         self._envs = self.options.plants(num_envs)
         self.num_envs = int(self._envs.num_envs)
         self.render_mode = render_mode
@@ -49,9 +54,8 @@ class CurrentControlVectorEnv(gym.vector.VectorEnv):  # type: ignore[misc]
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.action_space = batch_space(self.single_action_space, self.num_envs)
 
-    @staticmethod
-    def _obs(arrays: Any) -> dict[str, np.ndarray]:
-        return dict(zip(FIELDS, arrays))
+    def _obs(self, arrays: Any) -> dict[str, np.ndarray]:
+        return {n: a for n, a in zip(self._fields, arrays) if n in self._observed}
 
     def reset(
         self,
@@ -95,13 +99,28 @@ class CurrentControlVectorEnv(gym.vector.VectorEnv):  # type: ignore[misc]
         if self.options.action == "duty":
             actions = duty_array("actions", actions, (self.num_envs, 3))
         out = self._envs.step(np.asarray(actions))
-        n = len(FIELDS)
+        n = len(self._fields)
         return self._obs(out[:n]), out[n], out[n + 1], out[n + 2], {}
 
 
+class SpeedControlVectorEnv(CurrentControlVectorEnv):
+    """``num_envs`` drives of :class:`pmsm_fcs.envs.SpeedControlEnv`, with its options:
+    its observation batched (``w_m (N, 1)``, ``w_ref (N, 1)``, ...), actions an integer
+    array of N switching states."""
+
+    _Options = SpeedOptions
+    _fields = SPEED_FIELDS
+    _observed = OBSERVED
+
+
 def make_vec(num_envs: int = 1, **options: Any) -> CurrentControlVectorEnv:
-    """The vector entry point registered with gymnasium."""
+    """The vector entry point of ``pmsm_fcs/CurrentControl-v0`` registered with gymnasium."""
     return CurrentControlVectorEnv(num_envs=num_envs, **options)
 
 
-__all__ = ["CurrentControlVectorEnv", "make_vec"]
+def make_speed_vec(num_envs: int = 1, **options: Any) -> SpeedControlVectorEnv:
+    """The vector entry point of ``pmsm_fcs/SpeedControl-v0`` registered with gymnasium."""
+    return SpeedControlVectorEnv(num_envs=num_envs, **options)
+
+
+__all__ = ["CurrentControlVectorEnv", "SpeedControlVectorEnv", "make_speed_vec", "make_vec"]
