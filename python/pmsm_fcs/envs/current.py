@@ -42,16 +42,21 @@ class CurrentControlEnv(gym.Env):  # type: ignore[misc]
     """
 
     metadata: dict[str, Any] = {"render_modes": []}
+    #: The options' checker, and the fields the Rust environments return and those observed
+    #: (:class:`pmsm_fcs.envs.SpeedControlEnv` sets its own).
+    _Options: Any = EnvOptions
+    _fields: tuple[str, ...] = FIELDS
+    _observed: tuple[str, ...] = FIELDS
 
     def __init__(self, render_mode: Optional[str] = None, **options: Any) -> None:
-        self.options = EnvOptions.check(**options)
+        self.options = self._Options.check(**options)
         self.render_mode = render_mode
         self.observation_space = self.options.observation_space()
         self.action_space = self.options.action_space()
         self._envs = self.options.plants(1)
 
     def _obs(self, arrays: Any) -> dict[str, Any]:
-        obs = {name: a[0] for name, a in zip(FIELDS, arrays)}
+        obs = {n: a[0] for n, a in zip(self._fields, arrays) if n in self._observed}
         obs["applied"] = int(obs["applied"])
         return obs
 
@@ -72,7 +77,7 @@ class CurrentControlEnv(gym.Env):  # type: ignore[misc]
         else:
             a = _index("action", action, "a switching state in 0..7", 7)
             out = self._envs.step(np.array([a], dtype=np.uint8))
-        n = len(FIELDS)
+        n = len(self._fields)
         terminated, truncated = bool(out[n + 1][0]), bool(out[n + 2][0])
         return self._obs(out[:n]), float(out[n][0]), terminated, truncated, {}
 

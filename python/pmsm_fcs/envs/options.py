@@ -72,15 +72,7 @@ class EnvOptions:
             raise ParameterError(
                 f"random_start = {random_start!r} is not allowed: expected True or False"
             )
-        if cost not in ("l1", "l2"):
-            raise ParameterError(f"cost = {cost!r} is not allowed: expected 'l1' or 'l2'")
-        lambda_sw = check_finite("lambda_sw", lambda_sw)
-        if lambda_sw < 0.0:
-            raise ParameterError(
-                f"lambda_sw = {lambda_sw!r} is not allowed: expected a finite number >= 0"
-            )
-        if current_limit is None:
-            current_limit = CURRENT_LIMIT_FACTOR * float(motor.i_max)
+        cost, lambda_sw, current_limit = check_reward(motor, cost, lambda_sw, current_limit)
         return cls(
             motor=motor,
             ts=check_positive("ts", ts),
@@ -92,7 +84,7 @@ class EnvOptions:
             random_start=bool(random_start),
             cost=cost,
             lambda_sw=lambda_sw,
-            current_limit=check_positive("current_limit", current_limit),
+            current_limit=current_limit,
         )
 
     @property
@@ -115,10 +107,7 @@ class EnvOptions:
         largest change in one period that paper eq. 1-2 allow from a current at the limit
         (the largest voltage, the back-EMF, the resistive and the coupling terms), so an
         episode's last observation, just past the limit, stays inside the space."""
-        m, w_e = self.motor, abs(self.w_e)
-        i = self.current_limit
-        slope = 2.0 / 3.0 * m.vdc + w_e * m.psi_f + (m.rs + w_e * max(m.ld, m.lq)) * i
-        return i + 2.0 * self.ts * slope / min(m.ld, m.lq)
+        return current_bound(self.motor, self.ts, self.w_e, self.current_limit)
 
     @property
     def w_e(self) -> float:
@@ -149,6 +138,31 @@ class EnvOptions:
         if self.action == "duty":
             return spaces.Box(0.0, 1.0, (3,), np.float64)
         return spaces.Discrete(8)
+
+
+def current_bound(motor: Any, ts: float, w_e: float, limit: float) -> float:
+    """``limit`` plus twice the largest change of ``i_d`` or ``i_q`` in one period of
+    ``ts`` that paper eq. 1-2 allow at ``|w_e|`` from a current at ``limit`` [A]."""
+    m, w = motor, abs(w_e)
+    slope = 2.0 / 3.0 * m.vdc + w * m.psi_f + (m.rs + w * max(m.ld, m.lq)) * limit
+    return limit + 2.0 * ts * slope / min(m.ld, m.lq)
+
+
+def check_reward(
+    motor: Any, cost: str, lambda_sw: float, current_limit: Optional[float]
+) -> tuple[str, float, float]:
+    """The checked ``cost``, ``lambda_sw`` and ``current_limit`` (None: ``2 i_max``) that
+    every environment's reward and termination share."""
+    if cost not in ("l1", "l2"):
+        raise ParameterError(f"cost = {cost!r} is not allowed: expected 'l1' or 'l2'")
+    lambda_sw = check_finite("lambda_sw", lambda_sw)
+    if lambda_sw < 0.0:
+        raise ParameterError(
+            f"lambda_sw = {lambda_sw!r} is not allowed: expected a finite number >= 0"
+        )
+    if current_limit is None:
+        current_limit = CURRENT_LIMIT_FACTOR * float(motor.i_max)
+    return cost, lambda_sw, check_positive("current_limit", current_limit)
 
 
 #: The fields of the observation, in the order the Rust environments return them.
@@ -182,6 +196,8 @@ __all__ = [
     "CURRENT_LIMIT_FACTOR",
     "FIELDS",
     "EnvOptions",
+    "check_reward",
+    "current_bound",
     "drive_seeds",
     "duty_array",
     "gym",

@@ -14,13 +14,12 @@ from dataclasses import dataclass
 from typing import Any, Optional
 
 import numpy as np
-from gymnasium import spaces  # noqa: E402  (options says how to install gymnasium)
 
 from .. import _core
 from ..errors import ParameterError
 from ..simulation.parts import check_finite, check_int, check_motor, check_positive
-from ..switching import _index
-from .options import CURRENT_LIMIT_FACTOR, FIELDS, drive_seeds, gym
+from .current import CurrentControlEnv
+from .options import FIELDS, check_reward, current_bound, gym
 
 #: The observation fields of the speed task, in the order the Rust environments return
 #: them (the current task's, then the mechanical speed and its reference).
@@ -67,15 +66,7 @@ class SpeedOptions:
                     f"w_ref = {w_ref!r} is not allowed: expected |w_ref| <= w_ref_limit "
                     f"= {w_ref_limit!r}"
                 )
-        if cost not in ("l1", "l2"):
-            raise ParameterError(f"cost = {cost!r} is not allowed: expected 'l1' or 'l2'")
-        lambda_sw = check_finite("lambda_sw", lambda_sw)
-        if lambda_sw < 0.0:
-            raise ParameterError(
-                f"lambda_sw = {lambda_sw!r} is not allowed: expected a finite number >= 0"
-            )
-        if current_limit is None:
-            current_limit = CURRENT_LIMIT_FACTOR * float(motor.i_max)
+        cost, lambda_sw, current_limit = check_reward(motor, cost, lambda_sw, current_limit)
         return cls(
             motor=motor,
             ts=check_positive("ts", ts),
@@ -85,7 +76,7 @@ class SpeedOptions:
             max_steps=check_int("max_steps", max_steps, 1),
             cost=cost,
             lambda_sw=lambda_sw,
-            current_limit=check_positive("current_limit", current_limit),
+            current_limit=current_limit,
         )
 
     def plants(self, num_envs: int) -> Any:
@@ -99,7 +90,7 @@ class SpeedOptions:
 
     def action_space(self) -> Any:
         """One drive's action: the switching state applied from the next period."""
-        return spaces.Discrete(8)
+        return gym.spaces.Discrete(8)
 
     def observation_space(self) -> Any:
         """One drive's observation (SI units; ``w_m``, ``w_ref`` mechanical rad/s). The
@@ -108,25 +99,22 @@ class SpeedOptions:
         change beyond (paper eq. 1-3 at those limits, bounded from above)."""
         m, f64 = self.motor, np.float64
         w = 2.0 * self.w_ref_limit
-        w_e = float(m.p) * w
-        i = self.current_limit
-        slope_i = 2.0 / 3.0 * m.vdc + w_e * m.psi_f + (m.rs + w_e * max(m.ld, m.lq)) * i
-        i_bound = i + 2.0 * self.ts * slope_i / min(m.ld, m.lq)
+        i_bound = current_bound(m, self.ts, float(m.p) * w, self.current_limit)
         torque = 1.5 * m.p * (m.psi_f + abs(m.ld - m.lq) * i_bound) * i_bound
         w_bound = w + 2.0 * self.ts * (torque + abs(self.t_load) + m.b * w) / m.j
-        return spaces.Dict(
+        return gym.spaces.Dict(
             {
-                "i_dq": spaces.Box(-i_bound, i_bound, (2,), f64),
-                "theta_e": spaces.Box(0.0, 2.0 * math.pi, (1,), f64),
-                "w_e": spaces.Box(-m.p * w_bound, m.p * w_bound, (1,), f64),
-                "applied": spaces.Discrete(8),
-                "w_m": spaces.Box(-w_bound, w_bound, (1,), f64),
-                "w_ref": spaces.Box(-self.w_ref_limit, self.w_ref_limit, (1,), f64),
+                "i_dq": gym.spaces.Box(-i_bound, i_bound, (2,), f64),
+                "theta_e": gym.spaces.Box(0.0, 2.0 * math.pi, (1,), f64),
+                "w_e": gym.spaces.Box(-m.p * w_bound, m.p * w_bound, (1,), f64),
+                "applied": gym.spaces.Discrete(8),
+                "w_m": gym.spaces.Box(-w_bound, w_bound, (1,), f64),
+                "w_ref": gym.spaces.Box(-self.w_ref_limit, self.w_ref_limit, (1,), f64),
             }
         )
 
 
-class SpeedControlEnv(gym.Env):  # type: ignore[misc]
+class SpeedControlEnv(CurrentControlEnv):
     """Speed control of one PMSM with its mechanical loop, by switching states.
 
     Keyword options (all optional): ``motor`` (default the paper's), ``ts`` [s], ``w_ref``
@@ -143,36 +131,9 @@ class SpeedControlEnv(gym.Env):  # type: ignore[misc]
     ``current_limit`` or ``|w_m|`` passes ``2 w_ref_limit``.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}
-
-    def __init__(self, render_mode: Optional[str] = None, **options: Any) -> None:
-        self.options = SpeedOptions.check(**options)
-        self.render_mode = render_mode
-        self.observation_space = self.options.observation_space()
-        self.action_space = self.options.action_space()
-        self._envs = self.options.plants(1)
-
-    def _obs(self, arrays: Any) -> dict[str, Any]:
-        obs = {n: a[0] for n, a in zip(SPEED_FIELDS, arrays) if n in OBSERVED}
-        obs["applied"] = int(obs["applied"])
-        return obs
-
-    def reset(
-        self, *, seed: Optional[int] = None, options: Optional[dict[str, Any]] = None
-    ) -> tuple[dict[str, Any], dict[str, Any]]:
-        """A new episode at standstill (the speed reference drawn when not given)."""
-        super().reset(seed=seed)
-        if options:
-            raise ParameterError(f"options = {options!r} is not allowed: expected None or {{}}")
-        return self._obs(self._envs.reset(drive_seeds(self.np_random, 1))), {}
-
-    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        """Run one period; ``action`` (0..7) is applied from the next one."""
-        a = _index("action", action, "a switching state in 0..7", 7)
-        out = self._envs.step(np.array([a], dtype=np.uint8))
-        n = len(SPEED_FIELDS)
-        terminated, truncated = bool(out[n + 1][0]), bool(out[n + 2][0])
-        return self._obs(out[:n]), float(out[n][0]), terminated, truncated, {}
+    _Options = SpeedOptions
+    _fields = SPEED_FIELDS
+    _observed = OBSERVED
 
 
 __all__ = ["SPEED_FIELDS", "SpeedControlEnv", "SpeedOptions"]
