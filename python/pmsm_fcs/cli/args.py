@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import argparse
 import math
-from typing import Callable
+from typing import Any, Callable
 
 
 def bounded(lo: float, hi: float, unit: str = "", *, lo_open: bool = False) -> Callable:
@@ -46,4 +46,19 @@ def bounded_int(lo: int, hi: int) -> Callable:
     return parse
 
 
-__all__ = ["bounded", "bounded_int"]
+def add_horizon_and_cost(parser: Any) -> None:
+    """``--horizon`` and ``--cost`` of the current controller on ``parser`` (a parser or an
+    argument group): the names, horizon ranges and defaults of the core's strategy table
+    (spec §5) and its stage-cost norms (spec §4), for every command that builds one."""
+    from .. import _core
+
+    table = _core.STRATEGIES
+    parser.add_argument("--horizon", type=int, default=None,
+                        help="prediction horizon N; default and range per strategy: " + ", ".join(
+                            f"{name} {d} ({lo}-{hi})" for name, (lo, hi, d) in table.items()
+                        ))  # fmt: skip
+    parser.add_argument("--cost", default=_core.DEFAULT_COST, choices=_core.COSTS,
+                        help="stage cost norm (spec §4; default %(default)s)")  # fmt: skip
+
+
+__all__ = ["add_horizon_and_cost", "bounded", "bounded_int"]

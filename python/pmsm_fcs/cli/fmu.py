@@ -17,7 +17,7 @@ import sys
 from typing import Any
 
 from ..errors import ParameterError
-from .args import bounded, bounded_int
+from .args import add_horizon_and_cost, bounded, bounded_int
 
 
 def register(subparsers: Any) -> None:
@@ -36,12 +36,7 @@ def register(subparsers: Any) -> None:
     table = _core.STRATEGIES  # names, horizon ranges and defaults: the core's (spec §5)
     p.add_argument("--strategy", default=_core.DEFAULT_STRATEGY, choices=tuple(table),
                    help="current controller (default %(default)s)")  # fmt: skip
-    p.add_argument("--horizon", type=int, default=None,
-                   help="prediction horizon N; default and range per strategy: " + ", ".join(
-                       f"{name} {d} ({lo}-{hi})" for name, (lo, hi, d) in table.items()
-                   ))  # fmt: skip
-    p.add_argument("--cost", default=_core.DEFAULT_COST, choices=_core.COSTS,
-                   help="stage cost norm (spec §4; default %(default)s)")  # fmt: skip
+    add_horizon_and_cost(p)
     p.add_argument("--lambda-sw", type=bounded(0.0, 1e3, "A"), default=0.0,
                    help="switching-effort weight per leg transition (spec §4)")  # fmt: skip
     p.add_argument("--node-budget", type=bounded_int(1, 2**31 - 1), default=None,

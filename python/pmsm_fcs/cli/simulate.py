@@ -30,7 +30,7 @@ from typing import Any, Optional
 
 from ..errors import ParameterError
 from ..experiments import scenarios
-from .args import bounded, bounded_int
+from .args import add_horizon_and_cost, bounded, bounded_int
 from .simulate_inputs import MAX_LOAD, MAX_RPM, MAX_T, i_d_ref, mismatch, read_series, steps
 from .simulate_outputs import OUT_FORMATS, PLOT_FORMATS, check_memory, check_outputs, publish
 from .simulate_report import print_run
@@ -98,12 +98,7 @@ def register(subparsers: Any) -> None:
                    help="carrier modulator of a modulated --strategy (default svpwm)")  # fmt: skip
     g.add_argument("--current-bandwidth", type=bounded(1.0, 1e6, "Hz"), default=None,
                    help="current-loop bandwidth of foc [Hz] (default 0.05 / ts)")  # fmt: skip
-    g.add_argument("--horizon", type=int, default=None,
-                   help="prediction horizon N; default and range per strategy: " + ", ".join(
-                       f"{name} {d} ({lo}-{hi})" for name, (lo, hi, d) in table.items()
-                   ))  # fmt: skip
-    g.add_argument("--cost", default=_core.DEFAULT_COST, choices=_core.COSTS,
-                   help="stage cost norm (spec §4; default %(default)s)")  # fmt: skip
+    add_horizon_and_cost(g)
     g.add_argument("--im-cost", default=None, choices=_core.IM_COSTS,
                    help=f"what IM compares (im only; default {_core.DEFAULT_IM_COST})")  # fmt: skip
     g.add_argument("--lambda-sw", type=bounded(0.0, 1e3, "A"), default=0.0,
