@@ -6,32 +6,37 @@
 # builds and runs the C test of the C API, tests/test_capi.py).
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=scripts/step.sh
+. scripts/step.sh
 PY=${PYTHON:-python3}
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 # shellcheck disable=SC1091
 . .venv/bin/activate
 export PYO3_PYTHON="$PWD/.venv/bin/python"
+step "venv and pip"
 python -m pip install -q --upgrade pip
 # The FMU binary (pmsm-fcs export-fmu, tests/test_fmu.py), built before the install.
+step "FMU binary (C API release build)"
 bash scripts/build_fmu.sh
+step "pip install -e .[test]"
 python -m pip install -q -e ".[test]"
 
-echo "== cargo fmt / clippy"
+step "cargo fmt / clippy"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -q -- -D warnings
-echo "== cargo test (core, sim, capi; capi's header test checks include/pmsm_fcs.h)"
+step "cargo test (core, sim, capi; capi's header test checks include/pmsm_fcs.h)"
 # Set, the header test would rewrite the header instead of checking it.
 unset PMSM_FCS_WRITE_HEADER
 PROPTEST_CASES=${PROPTEST_CASES:-2000} cargo test -q -p pmsm-fcs-core -p pmsm-fcs-sim -p pmsm-fcs-capi
-echo "== no_std build of the core and of the C API"
+step "no_std build of the core and of the C API"
 cargo build -q -p pmsm-fcs-core --no-default-features --lib
 cargo rustc -q -p pmsm-fcs-capi --no-default-features --lib --crate-type rlib
-echo "== ruff"
+step "ruff"
 ruff check .
 ruff format --check .
-echo "== stubs match the compiled module"
+step "stubs match the compiled module"
 python -m mypy.stubtest pmsm_fcs._core
-echo "== pytest"
+step "pytest"
 python -m pytest "$@"
-echo "== documentation site (warnings are errors)"
+step "documentation site (warnings are errors)"
 bash scripts/docs.sh

@@ -4,15 +4,20 @@
 # commands a user meets first, from outside the source tree.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# shellcheck source=scripts/step.sh
+. scripts/step.sh
 ROOT=$PWD
 PY=${PYTHON:-python3}
 if [ -x .venv/bin/maturin ]; then MATURIN=.venv/bin/maturin; else
   "$PY" -m venv .venv && .venv/bin/pip install -q maturin && MATURIN=.venv/bin/maturin; fi
 rm -rf dist
 # The FMU binary, which the wheel ships ([tool.maturin] include).
+step "FMU binary"
 bash scripts/build_fmu.sh
+step "maturin build --release"
 "$MATURIN" build --release --out dist -q
 ls -l dist
+step "fresh venv, the wheel alone"
 WORK=$(mktemp -d)
 "$PY" -m venv "$WORK/venv"
 "$WORK/venv/bin/python" -m pip install -q --upgrade pip
@@ -24,19 +29,19 @@ WHEEL=$(ls "$ROOT"/dist/*.whl)
 cd "$WORK"
 export MPLBACKEND=Agg
 "$WORK/venv/bin/python" -c "import pmsm_fcs, sys; assert 'site-packages' in pmsm_fcs.__file__, pmsm_fcs.__file__; print('installed:', pmsm_fcs.__file__)"
-echo "== pmsm-fcs --help";             "$WORK/venv/bin/pmsm-fcs" --help
-echo "== pmsm-fcs bench --quick";      "$WORK/venv/bin/pmsm-fcs" bench --quick --json "$WORK/bench.json"
+step "pmsm-fcs --help"; "$WORK/venv/bin/pmsm-fcs" --help
+step "pmsm-fcs bench --quick"; "$WORK/venv/bin/pmsm-fcs" bench --quick --json "$WORK/bench.json"
 "$WORK/venv/bin/python" -c "import json, sys; d = json.load(open(sys.argv[1])); assert d['strategies'], d; print('bench.json:', len(d['strategies']), 'strategies')" "$WORK/bench.json"
-echo "== pmsm-fcs reproduce --quick";  "$WORK/venv/bin/pmsm-fcs" reproduce --quick --out "$WORK/reproduce" --no-progress
+step "pmsm-fcs reproduce --quick"; "$WORK/venv/bin/pmsm-fcs" reproduce --quick --out "$WORK/reproduce" --no-progress
 test -s "$WORK/reproduce/report.md" && test -s "$WORK/reproduce/results.json"
-echo "== pmsm-fcs simulate --motor ... --out run.csv --plot run.svg"
+step "pmsm-fcs simulate --motor ... --out run.csv --plot run.svg"
 "$WORK/venv/bin/pmsm-fcs" simulate --motor "$ROOT/examples/motors/servo_2p2nm.toml" \
   --speed 0:1000,0.1:-1000 --load 0:0,0.05:1.5 --strategy im --horizon 2 \
   --out "$WORK/run.csv" --plot "$WORK/run.svg"
 test -s "$WORK/run.json" && grep -q "<svg" "$WORK/run.svg"
 "$WORK/venv/bin/python" -m pip install -q pandas
 "$WORK/venv/bin/python" -c "import pandas as pd, sys; d = pd.read_csv(sys.argv[1]); assert d.columns[1] == 'i_d [A]' and len(d) == 6667, d.columns; print('run.csv:', d.shape)" "$WORK/run.csv"
-echo "== pmsm-fcs export-fmu (from the wheel alone: its binary, no compiler)"
+step "pmsm-fcs export-fmu (from the wheel alone: its binary, no compiler)"
 "$WORK/venv/bin/pmsm-fcs" export-fmu "$WORK/controller.fmu" --strategy sphere --horizon 5
 "$WORK/venv/bin/python" -m pip install -q "fmpy>=0.3.20"
 "$WORK/venv/bin/python" - "$WORK/controller.fmu" <<'PY'
