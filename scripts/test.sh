@@ -37,6 +37,8 @@ ruff format --check .
 step "stubs match the compiled module"
 python -m mypy.stubtest pmsm_fcs._core
 step "pytest"
-python -m pytest "$@"
+# -n auto: one pytest worker per CPU (pytest-xdist); loadgroup keeps the tests of a module
+# with a module-scoped fixture on one worker (tests/conftest.py).
+python -m pytest -n auto --dist loadgroup "$@"
 step "documentation site (warnings are errors)"
 bash scripts/docs.sh

@@ -121,7 +121,12 @@ def test_a_failed_write_keeps_the_previous_file(tmp_path):
 
 
 @pytest.mark.slow
-def test_reproduce_on_a_full_disk_keeps_the_previous_results(tmp_path, monkeypatch):
+def test_reproduce_on_a_full_disk_keeps_the_previous_results(
+    tmp_path, monkeypatch, quick_reproduction
+):
+    # The runs come from the session's quick reproduction through its --cache (the cache
+    # lies outside the full disk): what fails here is the writing, after the whole report.
+    cache = str(quick_reproduction[3])
     disk = tmp_path / "disk"
     previous = {"results.json": '{"previous": true}', "report.md": "# previous\n"}
     with _tmpfs(disk, "size=400k") as mounted:
@@ -141,12 +146,12 @@ def test_reproduce_on_a_full_disk_keeps_the_previous_results(tmp_path, monkeypat
             (out / name).write_text(text)
         proc = subprocess.run(
             [sys.executable, "-m", "pmsm_fcs.cli", "reproduce", "--quick", "--workers", "1",
-             "--no-progress", "--out", str(out)],
+             "--no-progress", "--out", str(out), "--cache", cache],
             capture_output=True, text=True, timeout=300,
         ) if mounted else None  # fmt: skip
         if proc is None:
             code = cli.main(["reproduce", "--quick", "--workers", "1", "--no-progress",
-                             "--out", str(out)])  # fmt: skip
+                             "--out", str(out), "--cache", cache])  # fmt: skip
         else:
             code = proc.returncode
             assert "No space left on device" in proc.stderr, proc.stderr

@@ -52,20 +52,18 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce")
-    assert cli.main(["reproduce", "--quick", "--out", str(out), "--no-progress"]) == 0
-    doc = json.loads((out / "results.json").read_text())
-    return out, doc, (out / "report.md").read_text()
+def quick(quick_reproduction):
+    """``reproduce --quick``, run once for the session (tests/conftest.py)."""
+    out, doc, md, _ = quick_reproduction
+    return out, copy.deepcopy(doc), md
 
 
 @pytest.fixture(scope="module")
-def quick1(tmp_path_factory):
-    """``reproduce --quick --ensemble 1``: one run per row, member 0 (theta_e0 = 0)."""
-    out = tmp_path_factory.mktemp("reproduce1")
-    argv = ["reproduce", "--quick", "--ensemble", "1", "--out", str(out), "--no-progress"]
-    assert cli.main(argv) == 0
-    return out, json.loads((out / "results.json").read_text())
+def quick1(quick_reproduction1):
+    """``reproduce --quick --ensemble 1``: one run per row, member 0 (theta_e0 = 0), run once
+    for the session (tests/conftest.py)."""
+    out, doc = quick_reproduction1
+    return out, copy.deepcopy(doc)
 
 
 @pytest.mark.slow
