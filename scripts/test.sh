@@ -15,11 +15,22 @@ PY=${PYTHON:-python3}
 export PYO3_PYTHON="$PWD/.venv/bin/python"
 step "venv and pip"
 python -m pip install -q --upgrade pip
-# The FMU binary (pmsm-fcs export-fmu, tests/test_fmu.py), built before the install.
-step "FMU binary (C API release build)"
-bash scripts/build_fmu.sh
-step "pip install -e .[test]"
-python -m pip install -q -e ".[test]"
+# Two lanes side by side. The release builds, the FMU binary (pmsm-fcs export-fmu,
+# tests/test_fmu.py) and the editable install, spend most of their time in single-threaded
+# steps (one codegen unit, fat LTO) under cargo's lock on target/release; the Rust checks
+# build in target/debug under another lock and fill the second CPU. The build lane's log is
+# printed when it ends (also when it fails); nothing below needs it before then.
+BUILD_LOG=$(mktemp)
+(
+  _STEP_NAME=  # the steps of this lane are timed in its own log
+  step "FMU binary (C API release build)"
+  bash scripts/build_fmu.sh
+  step "pip install -e .[test]"
+  python -m pip install -q -e ".[test]"
+  _step_end
+) >"$BUILD_LOG" 2>&1 &
+BUILD_PID=$!
+trap '_step_end; kill "$BUILD_PID" 2>/dev/null || true' EXIT
 
 step "cargo fmt / clippy"
 cargo fmt --all -- --check
@@ -31,6 +42,12 @@ PROPTEST_CASES=${PROPTEST_CASES:-2000} cargo test -q -p pmsm-fcs-core -p pmsm-fc
 step "no_std build of the core and of the C API"
 cargo build -q -p pmsm-fcs-core --no-default-features --lib
 cargo rustc -q -p pmsm-fcs-capi --no-default-features --lib --crate-type rlib
+step "waiting for the build lane (FMU binary, pip install -e)"
+BUILD_OK=0
+wait "$BUILD_PID" || BUILD_OK=$?
+sed 's/^/  [build] /' "$BUILD_LOG"
+rm -f "$BUILD_LOG"
+[ "$BUILD_OK" = 0 ] || { echo "the build lane failed (exit $BUILD_OK)"; exit 1; }
 step "ruff"
 ruff check .
 ruff format --check .
