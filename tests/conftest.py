@@ -7,20 +7,32 @@ on the lock and read the same files (the pattern of the pytest-xdist documentati
 
 from __future__ import annotations
 
+import contextlib
 import json
 from pathlib import Path
 from typing import Callable
 
 import pytest
-from filelock import FileLock
 
 from pmsm_fcs import cli
 
+try:
+    from filelock import FileLock
+except ImportError:  # the test extra has it; without it, POSIX's advisory lock
+    import fcntl
 
-def _once(tmp_path_factory, worker_id: str, name: str, make: Callable[[Path], None]) -> Path:
+    @contextlib.contextmanager
+    def FileLock(path: str):
+        with open(path, "w") as fh:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+            yield
+
+
+def _once(request, tmp_path_factory, name: str, make: Callable[[Path], None]) -> Path:
     """The directory ``name`` made by ``make(directory)`` once for all workers."""
     base = tmp_path_factory.getbasetemp()
-    root = base if worker_id == "master" else base.parent  # shared by the xdist workers
+    # An xdist worker's base is popen-gwN inside the session's: the parent is shared.
+    root = base.parent if hasattr(request.config, "workerinput") else base
     out = root / name
     done = root / f"{name}.done"
     with FileLock(str(root / f"{name}.lock")):
@@ -32,28 +44,32 @@ def _once(tmp_path_factory, worker_id: str, name: str, make: Callable[[Path], No
 
 
 def _reproduce(*extra: str) -> Callable[[Path], None]:
+    """``reproduce --quick`` with ``extra`` options into ``out``/out (``{cache}`` in
+    ``extra``: the directory ``out``/cache)."""
+
     def make(out: Path) -> None:
-        argv = ["reproduce", "--quick", *extra, "--out", str(out / "out"), "--no-progress"]
-        assert cli.main([*argv, "--cache", str(out / "cache")]) == 0
+        more = [str(out / "cache") if a == "{cache}" else a for a in extra]
+        argv = ["reproduce", "--quick", *more, "--out", str(out / "out"), "--no-progress"]
+        assert cli.main(argv) == 0
 
     return make
 
 
 @pytest.fixture(scope="session")
-def quick_reproduction(tmp_path_factory, worker_id):
+def quick_reproduction(request, tmp_path_factory):
     """``reproduce --quick`` with its default ensembles: (out dir, results.json, report.md,
     the --cache directory its ensembles were kept in)."""
-    root = _once(tmp_path_factory, worker_id, "reproduce-quick", _reproduce())
+    root = _once(request, tmp_path_factory, "reproduce-quick", _reproduce("--cache", "{cache}"))
     out = root / "out"
     doc = json.loads((out / "results.json").read_text())
     return out, doc, (out / "report.md").read_text(), root / "cache"
 
 
 @pytest.fixture(scope="session")
-def quick_reproduction1(tmp_path_factory, worker_id):
+def quick_reproduction1(request, tmp_path_factory):
     """``reproduce --quick --ensemble 1``: one run per row, member 0 (theta_e0 = 0):
     (out dir, results.json)."""
-    root = _once(tmp_path_factory, worker_id, "reproduce-quick1", _reproduce("--ensemble", "1"))
+    root = _once(request, tmp_path_factory, "reproduce-quick1", _reproduce("--ensemble", "1"))
     out = root / "out"
     return out, json.loads((out / "results.json").read_text())
 
