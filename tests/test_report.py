@@ -51,14 +51,15 @@ METRIC_KEYS = {
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 
-@pytest.fixture(scope="module")
+# Session-scoped (used here only): the module's tests can go to any xdist worker.
+@pytest.fixture(scope="session")
 def quick(quick_reproduction):
     """``reproduce --quick``, run once for the session (tests/conftest.py)."""
     out, doc, md, _ = quick_reproduction
     return out, copy.deepcopy(doc), md
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def quick1(quick_reproduction1):
     """``reproduce --quick --ensemble 1``: one run per row, member 0 (theta_e0 = 0), run once
     for the session (tests/conftest.py)."""
