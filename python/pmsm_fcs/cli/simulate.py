@@ -109,6 +109,10 @@ def register(subparsers: Any) -> None:
     g.add_argument("--node-budget", type=bounded_int(1, 2**31 - 1), default=None,
                    help="stage-cost evaluations a decision may make (sphere only; default "
                    f"{_core.DEFAULT_NODE_BUDGET})")  # fmt: skip
+    g.add_argument("--beam-width", type=bounded_int(0, _core.MAX_BEAM_WIDTH), default=None,
+                   help="nodes per level of the beam that gives sphere decoding its first "
+                   f"radius, 0 to {_core.MAX_BEAM_WIDTH} (sphere only; default "
+                   f"{_core.DEFAULT_BEAM_WIDTH}: none)")  # fmt: skip
     g.add_argument("--ts", type=bounded(1e-6, 1e-3, "s"), default=30e-6,
                    help="sample time [s], 1e-6 to 1e-3 (default 30e-6)")  # fmt: skip
     g.add_argument("--mismatch", type=mismatch, action="append", default=[],
@@ -191,6 +195,10 @@ def _ignored(args: Any, speed_loop: str) -> list[str]:
         found.append(
             f"--node-budget is ignored by --strategy {args.strategy} (only sphere reads it)"
         )
+    if args.beam_width is not None and args.strategy != "sphere":
+        found.append(
+            f"--beam-width is ignored by --strategy {args.strategy} (only sphere reads it)"
+        )
     if args.im_cost is not None and args.strategy != "im":
         found.append(f"--im-cost is ignored by --strategy {args.strategy} (only im reads it)")
     if args.eso_gains is not None and speed_loop != "eso":
@@ -247,6 +255,7 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
         cost=args.cost,
         angle_offset=args.angle_offset,
         node_budget=args.node_budget if args.strategy == "sphere" else None,
+        beam_width=args.beam_width if args.strategy == "sphere" else None,
         speed_loop=speed_loop,
         eso=args.eso_gains,
         ts=args.ts,
@@ -261,7 +270,8 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
     if args.alpha is not None:
         options["alpha"] = args.alpha
     if args.strategy in _core.MODULATED_STRATEGIES:  # a modulated controller reads none of these
-        for name in ("horizon", "im_cost", "lambda_sw", "cost", "angle_offset", "node_budget"):
+        for name in ("horizon", "im_cost", "lambda_sw", "cost", "angle_offset", "node_budget",
+                     "beam_width"):  # fmt: skip
             options.pop(name)
         options.update(modulator=args.modulator, current_bandwidth=args.current_bandwidth)
     elif args.modulator is not None or args.current_bandwidth is not None:
