@@ -106,3 +106,43 @@ def test_modulated_and_dead_time_runs_are_not_one_piece():
     assert not continuous.one_piece(pf.run(pf.SimConfig(motor=m, t_end=0.002, dead_time=1e-6)))
     foc = pf.SimConfig(motor=m, t_end=0.002, strategy="foc", modulator="svpwm")
     assert not continuous.one_piece(pf.run(foc))
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    n=st.integers(300, 9000),
+    spp=st.floats(40.0, 290.0),
+    noise=st.floats(0.0, 0.3),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_the_phases_at_once_are_each_phase_alone_bit_for_bit(n, spp, noise, seed):
+    """``thd_phases`` and ``thd_linear_phases`` (the records' one fit for three phases)
+    give every phase exactly what ``thd`` and ``thd_linear`` give it alone: the shared
+    table and normal matrix change no bit."""
+    rng = np.random.default_rng(seed)
+    k = np.arange(n)
+    xs = [np.sin(2 * np.pi * k / spp + ph) + noise * rng.standard_normal(n) for ph in (0, 2, 4)]
+    fs = 1e5
+    together = distortion.thd_phases(xs, fs, fs / spp)
+    linear = segments.thd_linear_phases(xs, 1.0 / fs, fs / spp)
+    for x, a, b in zip(xs, together, linear):
+        alone, alone_linear = (
+            distortion.thd(x, fs, fs / spp),
+            segments.thd_linear(x, 1.0 / fs, fs / spp),
+        )
+        for got, want in ((a, alone), (b, alone_linear)):
+            assert (got.td, got.thd50, got.dc, got.fundamental) == (
+                want.td,
+                want.thd50,
+                want.dc,
+                want.fundamental,
+            ) or (math.isnan(got.td) and math.isnan(want.td))
+            np.testing.assert_array_equal(got.harmonics, want.harmonics)
+
+
+def test_the_phases_at_once_refuse_signals_of_different_lengths():
+    x = np.sin(np.arange(1000) / 10.0)
+    for f in (lambda xs: distortion.thd_phases(xs, 1e4, 1e4 / 62.8),
+              lambda xs: segments.thd_linear_phases(xs, 1e-4, 1e4 / 62.8)):  # fmt: skip
+        with pytest.raises(pf.errors.ArrayShapeError, match="one length"):
+            f([x, x[:-1]])

@@ -418,3 +418,25 @@ def test_a_modulated_strategy_is_configured_like_the_fcs_ones():
         sim.SimConfig(MOTOR, strategy="im", modulator="svpwm")
     with pytest.raises(pf.ParameterError, match="modulator"):
         sim.SimConfig(MOTOR, strategy="foc", modulator="sine")
+
+
+def test_a_window_is_a_read_only_view_with_the_masks_samples():
+    """``Results.window`` slices (no copy: the ensembles' measures take a window of every
+    member) and the slice holds exactly the samples ``t0 <= t < t1``; its arrays cannot be
+    written, so the run they view cannot be changed through them. A run whose ``t`` does
+    not increase still gets the mask's samples."""
+    r = sim.run(sim.SimConfig(pf.MotorParams.paper(), strategy="single", t_end=0.01))
+    t0, t1 = 0.0031, 0.0072
+    w = r.window(t0, t1)
+    keep = (r.t >= t0 - 1e-12) & (r.t < t1 - 1e-12)
+    for name, v in w.arrays().items():
+        np.testing.assert_array_equal(v, getattr(r, name)[keep])
+        assert np.shares_memory(v, getattr(r, name)) and not v.flags.writeable
+    with pytest.raises(ValueError):
+        w.i_a[0] = 0.0
+    assert r.i_a.flags.writeable  # the run's own arrays stay writable
+    shuffled = dataclasses.replace(r, t=r.t[::-1].copy())
+    back = shuffled.window(t0, t1)
+    np.testing.assert_array_equal(
+        back.t, shuffled.t[(shuffled.t >= t0 - 1e-12) & (shuffled.t < t1 - 1e-12)]
+    )

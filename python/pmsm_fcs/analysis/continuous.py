@@ -30,7 +30,7 @@ from ..transforms import ab_to_abc
 from .checks import positive_int
 from .distortion import thd
 from .metrics import switching_frequency
-from .segments import thd_linear
+from .segments import thd_linear_phases
 
 #: Instants per period of the replayed current (measured: see the module docstring).
 DEFAULT_POINTS = 64
@@ -105,7 +105,8 @@ def continuous_thd(
     w = r.window(t0, t1)
     f1 = fundamental_hz(w)
     if one_piece(r):
-        return {ph: thd_linear(getattr(w, "i_" + ph), r.ts, f1, n_harmonics) for ph in "abc"}
+        phases = [getattr(w, "i_" + ph) for ph in "abc"]
+        return dict(zip("abc", thd_linear_phases(phases, r.ts, f1, n_harmonics)))
     fine = fine_currents(r, t0, t1, points)
     return {ph: thd(fine[i], points / r.ts, f1, n_harmonics) for i, ph in enumerate("abc")}
 

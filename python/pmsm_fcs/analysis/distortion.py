@@ -114,28 +114,37 @@ def dtft(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, np.ndarray
     product runs on the caller's BLAS: the reproduction's workers and
     :func:`pmsm_fcs.executors._one_blas_thread` hold
     it to one thread (a threaded BLAS on a loaded machine took 20 times as long).
+
+    ``w`` of shape ``(m, n)`` gives ``(m, h_max)`` arrays: m signals of one length (the
+    three phases of a window) share the table and the turns (the cosines, most of the
+    cost); each row's sums are formed as a lone signal's are, so they are the same bits.
     """
+    rows = np.atleast_2d(w)
+    m, n = rows.shape
     h = np.arange(1, h_max + 1, dtype=float)
-    n = w.shape[0]
     block = int(min(BLOCK, max(64, math.isqrt(n))))
     nb = n // block
-    re = np.zeros(h_max)
-    im = np.zeros(h_max)
+    re = np.zeros((m, h_max))
+    im = np.zeros((m, h_max))
     if nb:
         ang = step * np.outer(np.arange(block, dtype=float), h)
         table = np.concatenate([np.cos(ang), np.sin(ang)], axis=1)
-        sums = w[: nb * block].reshape(nb, block) @ table
-        c, s = sums[:, :h_max], sums[:, h_max:]
         start = step * np.outer(np.arange(nb, dtype=float) * block, h)
         cs, sn = np.cos(start), np.sin(start)
-        re += np.einsum("bh,bh->h", cs, c) - np.einsum("bh,bh->h", sn, s)
-        im += np.einsum("bh,bh->h", sn, c) + np.einsum("bh,bh->h", cs, s)
+        for r in range(m):
+            # One product per signal, of the shape a lone signal's has: the same bits.
+            sums = rows[r, : nb * block].reshape(nb, block) @ table
+            c, s = sums[:, :h_max], sums[:, h_max:]
+            re[r] += np.einsum("bh,bh->h", cs, c) - np.einsum("bh,bh->h", sn, s)
+            im[r] += np.einsum("bh,bh->h", sn, c) + np.einsum("bh,bh->h", cs, s)
     if nb * block < n:
         ang = step * np.outer(np.arange(nb * block, n, dtype=float), h)
-        tail = w[nb * block :]
-        re += tail @ np.cos(ang)
-        im += tail @ np.sin(ang)
-    return re, im
+        cos_t, sin_t = np.cos(ang), np.sin(ang)
+        for r in range(m):
+            tail = rows[r, nb * block :]
+            re[r] += tail @ cos_t
+            im[r] += tail @ sin_t
+    return (re[0], im[0]) if np.ndim(w) == 1 else (re, im)
 
 
 def normal_matrix(s_of: Any, total: float, om: np.ndarray) -> np.ndarray:
@@ -157,26 +166,59 @@ def normal_matrix(s_of: Any, total: float, om: np.ndarray) -> np.ndarray:
     return gram
 
 
-def _harmonic_fit(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, float]:
-    """Least-squares fit of DC and harmonics 1..h_max; ``step = 2 pi f1 / fs``.
+def _harmonic_fit(w: np.ndarray, step: float, h_max: int) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares fit of DC and harmonics 1..h_max to each row of ``w`` (shape (m, n));
+    ``step = 2 pi f1 / fs``.
 
     Returns the coefficients ``[c0, a_1, b_1, ..., a_H, b_H]`` of
-    ``c0 + sum a_h cos(h step k) + b_h sin(h step k)`` and the mean square of the residual,
-    ``(|w|^2 - c . A^T w) / n`` (the normal equations' Pythagoras, on ``w`` less its mean
-    so that a large DC cancels nothing), which needs no second pass to rebuild the fit.
+    ``c0 + sum a_h cos(h step k) + b_h sin(h step k)`` per row (shape (m, 2H + 1)) and the
+    mean square of each residual, ``(|w|^2 - c . A^T w) / n`` (the normal equations'
+    Pythagoras, on ``w`` less its mean so that a large DC cancels nothing), which needs no
+    second pass to rebuild the fit. The rows share the normal matrix.
     """
-    n = w.shape[0]
-    mean = float(w.mean())
-    wc = w - mean
-    rhs = np.empty(2 * h_max + 1)
-    rhs[0] = wc.sum()
-    rhs[1::2], rhs[2::2] = dtft(wc, step, h_max)
+    m, n = w.shape
+    mean = np.array([float(x.mean()) for x in w])
+    wc = w - mean[:, None]
+    rhs = np.empty((m, 2 * h_max + 1))
+    rhs[:, 0] = [x.sum() for x in wc]
+    rhs[:, 1::2], rhs[:, 2::2] = dtft(wc, step, h_max)
     # A^T A from closed-form geometric sums.
     gram = normal_matrix(lambda om: _geometric_sum(om, n), float(n), step * np.arange(1, h_max + 1))
-    coef = np.linalg.solve(gram, rhs)
-    resid2 = max(float(np.einsum("i,i->", wc, wc)) - float(coef @ rhs), 0.0) / n
-    coef[0] += mean
+    # Solved row by row (as a lone signal is: the same bits; the factorisation is cheap).
+    coef = np.stack([np.linalg.solve(gram, rhs[r]) for r in range(m)])
+    resid2 = np.empty(m)
+    for r in range(m):
+        e2 = float(np.einsum("i,i->", wc[r], wc[r])) - float(coef[r] @ rhs[r])
+        resid2[r] = max(e2, 0.0) / n
+    coef[:, 0] += mean
     return coef, resid2
+
+
+def _thd_windows(
+    w: np.ndarray,
+    fs: float,
+    f1: float,
+    periods: int,
+    n_harmonics: int,
+    min_ratio: float,
+    min_fundamental: float,
+) -> tuple[ThdResult, ...]:
+    """The :class:`ThdResult` of each row of ``w`` (shape (m, n)), one fit for all."""
+    h_max = harmonics_below_nyquist(n_harmonics, fs, f1)
+    coef, resid2 = _harmonic_fit(w, 2.0 * math.pi * f1 / fs, h_max)
+    window_s = w.shape[1] / fs
+    return tuple(
+        result(
+            c,
+            float(e2),
+            float(np.sqrt(np.mean((x - c[0]) ** 2))),
+            periods,
+            window_s,
+            min_ratio,
+            min_fundamental,
+        )  # fmt: skip
+        for x, c, e2 in zip(w, coef, resid2)
+    )
 
 
 def _thd_window(
@@ -188,10 +230,7 @@ def _thd_window(
     min_ratio: float,
     min_fundamental: float,
 ) -> ThdResult:
-    h_max = harmonics_below_nyquist(n_harmonics, fs, f1)
-    coef, resid2 = _harmonic_fit(w, 2.0 * math.pi * f1 / fs, h_max)
-    ac_rms = float(np.sqrt(np.mean((w - coef[0]) ** 2)))
-    return result(coef, resid2, ac_rms, periods, w.shape[0] / fs, min_ratio, min_fundamental)
+    return _thd_windows(w[None, :], fs, f1, periods, n_harmonics, min_ratio, min_fundamental)[0]
 
 
 def harmonics_below_nyquist(n_harmonics: int, fs: float, f1: float) -> int:
@@ -294,12 +333,34 @@ def thd(
         Non-finite samples, ``fs``/``f1`` not positive or ``f1 >= fs / 2``, ``periods`` more
         than fit; ArrayShapeError for fewer samples than one fundamental period.
     """
-    w, fs, f1 = _check_thd_args(x, fs, f1, n_harmonics)
+    return thd_phases([x], fs, f1, n_harmonics, periods, min_ratio, min_fundamental)[0]
+
+
+def thd_phases(
+    xs: Any,
+    fs: float,
+    f1: float,
+    n_harmonics: int = 50,
+    periods: Optional[int] = None,
+    min_ratio: float = MIN_RATIO,
+    min_fundamental: float = MIN_FUNDAMENTAL,
+) -> tuple[ThdResult, ...]:
+    """:func:`thd` of each of several signals of one length at one ``fs`` and ``f1`` (the
+    three phase currents of a window): the DTFT's table and the normal matrix are computed
+    once. Each result is :func:`thd`'s of that signal, bit for bit."""
+    checked = [_check_thd_args(x, fs, f1, n_harmonics) for x in xs]
+    if not checked:
+        raise ParameterError("xs = [] is not allowed: expected at least one signal")
+    w = np.stack([c[0] for c in checked]) if len({c[0].shape for c in checked}) == 1 else None
+    if w is None:
+        shapes = [c[0].shape for c in checked]
+        raise ArrayShapeError(f"xs have shapes {shapes}, not allowed: expected one length")
+    fs, f1 = checked[0][1], checked[0][2]
     spp = fs / f1
-    available = _whole_periods(w.shape[0], spp)
+    available = _whole_periods(w.shape[1], spp)
     if available < 1:
         raise ArrayShapeError(
-            f"x has {w.shape[0]} samples, not allowed: one fundamental period needs "
+            f"x has {w.shape[1]} samples, not allowed: one fundamental period needs "
             f"{spp:.6g} samples at fs = {fs:g} Hz, f1 = {f1:g} Hz"
         )
     if periods is None:
@@ -311,8 +372,8 @@ def thd(
                 f"periods = {periods!r} is not allowed: x holds only {available} whole periods"
             )
     n = int(round(use * spp))
-    return _thd_window(
-        w[w.shape[0] - n :], fs, f1, use, n_harmonics, float(min_ratio), float(min_fundamental)
+    return _thd_windows(
+        w[:, w.shape[1] - n :], fs, f1, use, n_harmonics, float(min_ratio), float(min_fundamental)
     )
 
 
@@ -375,4 +436,12 @@ def thd_spread(x: Any, fs: float, f1: float, n_windows: int = 4, **kw: Any) -> T
     )
 
 
-__all__ = ["MIN_FUNDAMENTAL", "MIN_RATIO", "ThdResult", "ThdSpread", "thd", "thd_spread"]
+__all__ = [
+    "MIN_FUNDAMENTAL",
+    "MIN_RATIO",
+    "ThdResult",
+    "ThdSpread",
+    "thd",
+    "thd_phases",
+    "thd_spread",
+]

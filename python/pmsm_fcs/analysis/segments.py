@@ -71,47 +71,73 @@ def thd_linear(
     the samples ``x[k]`` at ``k ts``, over the last whole fundamental periods of its
     ``len(x) - 1`` segments (module docstring): ``td`` counts the ripple between the
     samples, which the samples' own THD does not see."""
-    w = np.asarray(x, dtype=float)
-    if w.ndim != 1 or w.shape[0] < 2:
-        raise ArrayShapeError(f"x has shape {w.shape}, not allowed: expected (n,) with n >= 2")
+    return thd_linear_phases([x], ts, f1, n_harmonics, min_ratio, min_fundamental)[0]
+
+
+def thd_linear_phases(
+    xs: Any,
+    ts: float,
+    f1: float,
+    n_harmonics: int = 50,
+    min_ratio: float = MIN_RATIO,
+    min_fundamental: float = MIN_FUNDAMENTAL,
+) -> tuple[ThdResult, ...]:
+    """:func:`thd_linear` of each of several signals of one length (the three phase
+    currents of a window): the DTFT's table and the normal matrix are computed once. Each
+    result is :func:`thd_linear`'s of that signal, bit for bit."""
+    rows = [np.asarray(x, dtype=float) for x in xs]
+    for w in rows:
+        if w.ndim != 1 or w.shape[0] < 2:
+            raise ArrayShapeError(f"x has shape {w.shape}, not allowed: expected (n,) with n >= 2")
+    if not rows or len({w.shape for w in rows}) != 1:
+        shapes = [w.shape for w in rows]
+        raise ArrayShapeError(f"xs have shapes {shapes}, not allowed: expected one length")
     fs = 1.0 / ts
     spp = fs / f1
-    periods = int(math.floor((w.shape[0] - 1) / spp + 1e-9))
+    size = rows[0].shape[0]
+    periods = int(math.floor((size - 1) / spp + 1e-9))
     if periods < 1:
         raise ArrayShapeError(
-            f"x has {w.shape[0] - 1} segments, not allowed: one fundamental period needs "
+            f"x has {size - 1} segments, not allowed: one fundamental period needs "
             f"{spp:.6g} at ts = {ts:g} s, f1 = {f1:g} Hz"
         )
     n = int(round(periods * spp))  # segments in the window
-    w = w[w.shape[0] - n - 1 :]
+    w = np.stack(rows)[:, size - n - 1 :]
     length = n * ts
     h_max = harmonics_below_nyquist(n_harmonics, fs, f1)
     step = 2.0 * math.pi * f1 * ts
     # The mean (trapezoid: exact for lines), then everything about the signal less it.
-    mean = ts * (float(w.sum()) - 0.5 * (w[0] + w[-1])) / length
-    wc = w - mean
+    mean = np.array([ts * (float(x.sum()) - 0.5 * (x[0] + x[-1])) / length for x in w])
+    wc = w - mean[:, None]
     # Projections: interior hats by the DTFT, the window's two half hats apart.
     z = 1j * step * np.arange(1, h_max + 1)
     hat = np.sinc(step * np.arange(1, h_max + 1) / (2.0 * math.pi)) ** 2
     re, im = dtft(wc, step, h_max)
-    proj = ts * hat * (re + 1j * im)
-    proj += ts * wc[0] * (_half_hat(z) - hat)
-    proj += ts * wc[-1] * np.exp(z * n) * (_half_hat(-z) - hat)
-    rhs = np.empty(2 * h_max + 1)
-    rhs[0] = 0.0  # the integral of the signal less its mean
-    rhs[1::2], rhs[2::2] = proj.real, proj.imag
+    first, edge, last = _half_hat(z) - hat, np.exp(z * n), _half_hat(-z) - hat
     gram = normal_matrix(
         lambda om: _integral_exp(om / ts, length), length, step * np.arange(1, h_max + 1)
     )
-    coef = np.linalg.solve(gram, rhs)
-    a, b = wc[:-1], wc[1:]
-    energy = ts * float(np.sum(a * a + a * b + b * b)) / 3.0
-    resid2 = max(energy - float(coef @ rhs), 0.0) / length
-    # The rms about the fit's DC: about the mean (``energy``), plus the shift between them
-    # (the integral of the signal less its mean is 0).
-    ac_rms = math.sqrt(energy / length + float(coef[0]) ** 2)
-    coef[0] += mean
-    return result(coef, resid2, ac_rms, periods, length, float(min_ratio), float(min_fundamental))
+    out = []
+    for r in range(w.shape[0]):
+        x = wc[r]
+        proj = ts * hat * (re[r] + 1j * im[r])
+        proj += ts * x[0] * first
+        proj += ts * x[-1] * edge * last
+        rhs = np.empty(2 * h_max + 1)
+        rhs[0] = 0.0  # the integral of the signal less its mean
+        rhs[1::2], rhs[2::2] = proj.real, proj.imag
+        coef = np.linalg.solve(gram, rhs)
+        a, b = x[:-1], x[1:]
+        energy = ts * float(np.sum(a * a + a * b + b * b)) / 3.0
+        resid2 = max(energy - float(coef @ rhs), 0.0) / length
+        # The rms about the fit's DC: about the mean (``energy``), plus the shift between
+        # them (the integral of the signal less its mean is 0).
+        ac_rms = math.sqrt(energy / length + float(coef[0]) ** 2)
+        coef[0] += mean[r]
+        out.append(
+            result(coef, resid2, ac_rms, periods, length, float(min_ratio), float(min_fundamental))
+        )
+    return tuple(out)
 
 
-__all__ = ["thd_linear"]
+__all__ = ["thd_linear", "thd_linear_phases"]

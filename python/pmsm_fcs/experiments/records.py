@@ -23,6 +23,7 @@ import numpy as np
 from .. import simulation as sim
 from ..analysis import metrics
 from ..analysis.continuous import continuous_thd
+from ..analysis.distortion import thd_phases
 from ..simulation.current import MODULATED_STRATEGIES
 from .scenarios import SPEED_BAND_RPM, TORQUE_BAND_FRACTION, Scenario
 
@@ -78,7 +79,8 @@ def window_metrics(
     """
     fs = 1.0 / r.ts
     f1 = pole_pairs * abs(float(np.mean(r.w_m))) / (2.0 * math.pi)
-    thd = {ph: metrics.thd(getattr(r, "i_" + ph), fs, f1) for ph in PHASES}
+    # One fit for the three phases (they share the DTFT table and the normal matrix).
+    thd = dict(zip(PHASES, thd_phases([getattr(r, "i_" + ph) for ph in PHASES], fs, f1)))
     cont = continuous_thd(r, float(r.t[0]), float(r.t[-1]) + 0.5 * r.ts)
     sub = {ph: spread(getattr(r, "i_" + ph), fs, f1) for ph in PHASES} if spreads else None
     speed = metrics.ripple(sim.rad_s_to_rpm(r.w_m), reference=sim.rad_s_to_rpm(r.w_ref))

@@ -42,6 +42,14 @@ def sidecar_path(path: Any) -> Path:
     return Path(path).with_suffix(".json")
 
 
+def _part(v: np.ndarray, keep: Any) -> np.ndarray:
+    """``v[keep]``: a read-only view for a slice (a copy for a mask)."""
+    out = v[keep]
+    if isinstance(keep, slice):
+        out.flags.writeable = False
+    return out
+
+
 @dataclass
 class Results:
     """One closed-loop run: numpy arrays of length K, sampled at ``t_k = k ts``.
@@ -100,18 +108,38 @@ class Results:
         return {name: getattr(self, name) for name in RESULT_FIELDS}
 
     def window(self, t0: float, t1: float) -> Results:
-        """The samples with ``t0 <= t < t1`` (metadata gains ``"window": [t0, t1]``)."""
+        """The samples with ``t0 <= t < t1`` (metadata gains ``"window": [t0, t1]``).
+
+        Where ``t`` increases (every run does), the window's arrays are read-only views of
+        this run's, not copies: the measures of an ensemble take windows of every member,
+        and copying the arrays cost as much as the distortion figures. Change a copy
+        (``np.array(w.i_a)``), not them."""
         if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
             raise ParameterError(f"window ({t0!r}, {t1!r}) is not allowed: expected finite t0 < t1")
-        keep = (self.t >= t0 - 1e-12) & (self.t < t1 - 1e-12)
-        if not keep.any():
+        lo, hi = t0 - 1e-12, t1 - 1e-12
+        if self._increasing():
+            keep: Any = slice(*np.searchsorted(self.t, [lo, hi], side="left"))
+            empty = keep.start >= keep.stop
+        else:
+            keep = (self.t >= lo) & (self.t < hi)
+            empty = not keep.any()
+        if empty:
             raise ParameterError(
                 f"window ({t0!r}, {t1!r}) is not allowed: no samples there (the run covers "
                 f"{self.t[0]!r} to {self.t[-1]!r} s)"
             )
         meta = dict(self.metadata, window=[t0, t1])
-        extra = {k: v[keep] for k, v in self.extras().items()}
-        return Results(**{k: v[keep] for k, v in self.arrays().items()}, metadata=meta, **extra)
+        arrays = {k: _part(v, keep) for k, v in self.arrays().items()}
+        extra = {k: _part(v, keep) for k, v in self.extras().items()}
+        return Results(**arrays, metadata=meta, **extra)
+
+    def _increasing(self) -> bool:
+        """Whether ``t`` never decreases (checked once per run: the windows slice then)."""
+        got = self.__dict__.get("_t_increasing")
+        if got is None or got[0] is not self.t:
+            got = (self.t, bool(len(self.t) < 2 or np.all(self.t[1:] >= self.t[:-1])))
+            self.__dict__["_t_increasing"] = got
+        return got[1]
 
     def extras(self) -> dict[str, np.ndarray]:
         """The arrays beyond :data:`RESULT_FIELDS` that this run has (``duty``,
