@@ -43,6 +43,9 @@ from .checks import signal as _signal
 from .distortion import MIN_FUNDAMENTAL, MIN_RATIO, ThdResult, ThdSpread, thd, thd_spread
 
 _LEGS = np.array(STATES, dtype=np.int8)
+#: Leg transitions between two states (``switching.transitions``) as a table: one lookup
+#: per period instead of comparing three legs.
+_TRANSITIONS = np.count_nonzero(_LEGS[:, None, :] != _LEGS[None, :, :], axis=2).astype(np.int8)
 
 
 def switching_frequency(states: Any, ts: float, initial: Optional[int] = None) -> float:
@@ -75,8 +78,7 @@ def switching_frequency(states: Any, ts: float, initial: Optional[int] = None) -
     if arr.min() < 0 or arr.max() > 7:
         bad = arr[(arr < 0) | (arr > 7)][0]
         raise StateIndexError(f"states contains {int(bad)}, not allowed: expected indices 0..7")
-    legs = _LEGS[arr]
-    count = int(np.count_nonzero(legs[1:] != legs[:-1]))
+    count = int(np.sum(_TRANSITIONS[arr[:-1], arr[1:]], dtype=np.int64))
     n = arr.shape[0] - (initial is not None)
     return count / (6.0 * n * ts)
 
