@@ -179,3 +179,16 @@ def test_workers_are_capped_at_the_cpus_and_the_tasks():
     with sweep.ProcessExecutor(cpus) as ex:  # one task: one process, not one per CPU
         assert list(ex.imap([sweep.Task(abs, -3)])) == [(0, 3)]
         assert len(ex._pool._processes) == 1
+
+
+def test_workers_start_with_one_blas_thread_and_a_heap_that_keeps_its_blocks(monkeypatch):
+    """The workers' environment (``executors._WORKER_ENV``): one thread per numeric library
+    and glibc's thresholds that keep freed trace memory for the next task; a variable the
+    user set is left as set."""
+    monkeypatch.delenv("MALLOC_MMAP_THRESHOLD_", raising=False)
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", "12345")
+    names = ["OPENBLAS_NUM_THREADS", "MALLOC_MMAP_THRESHOLD_", "MALLOC_TRIM_THRESHOLD_"]
+    with sweep.ProcessExecutor(workers=1) as ex:
+        got = sweep.run([sweep.Task(os.getenv, n) for n in names], ex, progress=False)
+    assert got[:2] == ["1", str(32 << 20)] and got[2] == "12345"
+    assert "MALLOC_MMAP_THRESHOLD_" not in os.environ  # set only while the workers start

@@ -148,7 +148,18 @@ class SerialExecutor(Executor):
 #: Thread counts of the numeric libraries in worker processes: the processes are the
 #: parallelism. (OpenBLAS's own threads, one set per process, spin while they wait and
 #: made a 2-process sweep on a busy 2-core machine 20 times slower than one process.)
-_WORKER_ENV = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+#: And glibc's allocator keeps freed blocks up to 32 MiB in the heap instead of returning
+#: them to the kernel: each task's traces (about 0.2 KB a drive-period) are then the last
+#: task's memory again, not fresh pages the kernel faults in and clears (measured: a
+#: 16-drive batch of 1 M drive-periods, repeated in one process, 0.375 -> 0.272 us a
+#: drive-period). Other C libraries ignore the two variables.
+_WORKER_ENV = {
+    "OPENBLAS_NUM_THREADS": "1",
+    "OMP_NUM_THREADS": "1",
+    "MKL_NUM_THREADS": "1",
+    "MALLOC_MMAP_THRESHOLD_": str(32 << 20),
+    "MALLOC_TRIM_THRESHOLD_": str(1 << 30),
+}
 
 
 @contextmanager
