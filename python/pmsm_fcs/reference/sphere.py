@@ -1,11 +1,12 @@
 """Sphere decoding in the reference controller, operation by operation as
 ``rust/core/src/search/sphere.rs`` (which explains it): depth first, children in increasing
-bound (partial distance plus the cost-to-go bound of :mod:`.bounds`), a node entered only
-while its bound precedes the incumbent's key, the first radius from the previous sequence
-shifted by one step (its last state re-chosen among the eight when the budget leaves room
-for the first dive), then the best of a beam (:mod:`.beam`) when ``beam_width > 0``, one
-zero vector per node when ``lambda_sw = 0``, a node budget in evaluations, and the least
-bound left unexplored when the budget stops the search."""
+bound (partial distance plus the cost-to-go bound of :mod:`.bounds`, tightened by the
+relaxed problem's cost-to-go of :mod:`.relaxed` with l2 and ``lambda_sw > 0``), a node
+entered only while its bound precedes the incumbent's key, the first radius from the
+previous sequence shifted by one step (its last state re-chosen among the eight when the
+budget leaves room for the first dive), then the best of a beam (:mod:`.beam`) when
+``beam_width > 0``, one zero vector per node when ``lambda_sw = 0``, a node budget in
+evaluations, and the least bound left unexplored when the budget stops the search."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from .beam import beam
 from .bounds import tail_of
 from .order import _add, _best_index, _precedes
 from .params import INF
+from .relaxed import relaxed_of
 from .step import _Step
 
 
@@ -42,6 +44,7 @@ class _Sphere:
         horizon, budget = self.horizon, self.node_budget
         dedup = self.lambda_sw == 0.0
         tail = tail_of(self, st)
+        relaxed = relaxed_of(self, st)
         evals = 8
         hit = False
         lower = INF
@@ -110,6 +113,12 @@ class _Sphere:
             least = min(beta)
             if least == INF or not _precedes((least, root[0], root[1]), best):
                 return
+            if relaxed is not None:
+                # Only raises bounds: computed for a node that passes the test above.
+                beta = relaxed.tighten(beta, sums, children, level)
+                least = min(beta)
+                if least == INF or not _precedes((least, root[0], root[1]), best):
+                    return
             order = sorted(range(8), key=lambda k: (beta[k], k))
             for n, k in enumerate(order):
                 b = beta[k]
@@ -124,6 +133,8 @@ class _Sphere:
 
         skip = skip_zero(applied)
         beta1 = [tail.node(g, 1, j) for j, (_, g, _) in enumerate(level1)]
+        if relaxed is not None:
+            beta1 = relaxed.tighten(beta1, [g for _, g, _ in level1], level1, 1)
         order = sorted((beta1[j], n, j) for j, (_, _, n) in enumerate(level1))
         for pos, key in enumerate(order):
             j = key[2]

@@ -58,7 +58,7 @@
 //! sequence was found by then the limit fallback applies and `limited` is set.
 
 use super::beam::{beam, Key, Root};
-use super::{finish, first_in_order, min, min8, precedes, Counts, Outcome, Tail, Tree};
+use super::{finish, first_in_order, min, min8, precedes, Counts, Outcome, Relaxed, Tail, Tree};
 use crate::params::{MAX_BEAM_WIDTH, MAX_HORIZON};
 use crate::switching::{transitions, N_STATES};
 use nalgebra::Vector2;
@@ -95,6 +95,8 @@ struct Search<'t, 'a, const H: usize> {
     tree: &'t Tree<'a, H>,
     /// The cost-to-go bounds of this decision (`search::bounds`).
     tail: Tail,
+    /// The relaxed problem's cost-to-go, where it applies (`search::relaxed`).
+    relaxed: Option<Relaxed<H>>,
     best: Key,
     best_seq: [u8; H],
     path: [u8; H],
@@ -153,11 +155,25 @@ impl<const H: usize> Search<'_, '_, H> {
         });
         let beta: [f64; N_STATES] = core::array::from_fn(|j| self.tail.node(sum[j], level, j));
         // The child of least bound first: when it is outside the sphere (the common case),
-        // so are the rest, and the node is left before its children are ordered.
-        let least = min8(&beta);
-        if least == f64::INFINITY || !precedes((least, root.0, root.1), self.best) {
+        // so are the rest, and the node is left before its children are ordered. The
+        // relaxed bound only raises bounds, so it is computed only for a node that passes.
+        let outside = |beta: &[f64; N_STATES], best: Key| {
+            let least = min8(beta);
+            least == f64::INFINITY || !precedes((least, root.0, root.1), best)
+        };
+        if outside(&beta, self.best) {
             return;
         }
+        let beta = match &self.relaxed {
+            Some(relaxed) => {
+                let beta = relaxed.tighten(&beta, &sum, &children, level);
+                if outside(&beta, self.best) {
+                    return;
+                }
+                beta
+            }
+            None => beta,
+        };
         let order = sorted_by(|k| (beta[k], 0, k));
         for (n, &k) in order.iter().enumerate() {
             // Sorted by bound: once one child is outside the sphere, so are the rest. The
@@ -246,6 +262,7 @@ pub fn decide_sphere_beam<const H: usize>(
     let mut s = Search {
         tree,
         tail: Tail::of(tree),
+        relaxed: Relaxed::of(tree),
         best: NONE,
         best_seq: [0; H],
         path: [0; H],
@@ -299,6 +316,10 @@ pub fn decide_sphere_beam<const H: usize>(
     }
     let skip = skip_zero(applied);
     let beta1: [f64; N_STATES] = core::array::from_fn(|j| s.tail.node(level1.g[j], 1, j));
+    let beta1 = match &s.relaxed {
+        Some(relaxed) => relaxed.tighten(&beta1, &level1.g, &level1, 1),
+        None => beta1,
+    };
     let key1 = |j: usize| (beta1[j], transitions(applied, j), j);
     let order = sorted_by(key1);
     for (n, &j) in order.iter().enumerate() {
