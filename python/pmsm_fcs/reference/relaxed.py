@@ -160,9 +160,6 @@ class Relaxed:
             return b if b < MAX else MAX
         return beta
 
-    def tighten(self, beta, sums, children, level: int) -> list[float]:
-        return [self.node(beta[j], sums[j], children[j][0], level, j) for j in range(8)]
-
 
 def relaxed_of(ctrl, st: _Step) -> Optional[Relaxed]:
     """The bounds of one decision (``Relaxed::of`` in the core), or None."""

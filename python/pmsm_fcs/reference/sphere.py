@@ -91,6 +91,13 @@ class _Sphere:
         def descend(i, state: int, node: tuple[float, float], level: int, root) -> None:
             nonlocal evals, hit, best, best_seq, lower
             acc, bound = node
+            if relaxed is not None:
+                # The node's own relaxed bound, before it is expanded; only a raised bound
+                # is tested again.
+                b = relaxed.node(bound, acc, i, level - 1, state)
+                if b != bound and not _precedes((b, root[0], root[1]), best):
+                    return
+                bound = b
             if evals + 8 > budget:
                 hit = True
                 lower = _min(lower, bound)
@@ -113,12 +120,6 @@ class _Sphere:
             least = min(beta)
             if least == INF or not _precedes((least, root[0], root[1]), best):
                 return
-            if relaxed is not None:
-                # Only raises bounds: computed for a node that passes the test above.
-                beta = relaxed.tighten(beta, sums, children, level)
-                least = min(beta)
-                if least == INF or not _precedes((least, root[0], root[1]), best):
-                    return
             order = sorted(range(8), key=lambda k: (beta[k], k))
             for n, k in enumerate(order):
                 b = beta[k]
@@ -133,8 +134,6 @@ class _Sphere:
 
         skip = skip_zero(applied)
         beta1 = [tail.node(g, 1, j) for j, (_, g, _) in enumerate(level1)]
-        if relaxed is not None:
-            beta1 = relaxed.tighten(beta1, [g for _, g, _ in level1], level1, 1)
         order = sorted((beta1[j], n, j) for j, (_, _, n) in enumerate(level1))
         for pos, key in enumerate(order):
             j = key[2]

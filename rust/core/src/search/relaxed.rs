@@ -66,7 +66,7 @@
 //! `Z` has a positive determinant and `trace(Z) a^(2(N-1)) <= 2^16 lambda_sw / 2` (its
 //! condition, as `Z >= W`), and every coefficient is finite.
 
-use super::{min, Children, Tree};
+use super::{min, Tree};
 use crate::cost::may_overflow;
 use crate::math::{abs, sqrt};
 use crate::params::Cost;
@@ -390,21 +390,5 @@ impl<const H: usize> Relaxed<H> {
         } else {
             beta
         }
-    }
-
-    /// [`Relaxed::node`] of the eight children at step `level` with sums `sum` and bounds
-    /// `beta`.
-    #[inline(always)]
-    pub fn tighten(
-        &self,
-        beta: &[f64; N_STATES],
-        sum: &[f64; N_STATES],
-        children: &Children,
-        level: usize,
-    ) -> [f64; N_STATES] {
-        core::array::from_fn(|j| {
-            let i = Vector2::new(children.i_d[j], children.i_q[j]);
-            self.node(beta[j], sum[j], i, level, j)
-        })
     }
 }

@@ -1,7 +1,8 @@
 //! Sphere decoding of the multistep problem: the decision of full enumeration (eq. 10-13,
 //! same cost, same tie rule of spec §4) up to horizon 10, by a depth-first branch and bound
 //! in the manner of Geyer and Quevedo ("Multistep finite control set model predictive
-//! control for power electronics", IEEE TPEL 29(12), 2014), with a bound of its own.
+//! control for power electronics", IEEE TPEL 29(12), 2014), with their relaxed bound (l2,
+//! `lambda_sw > 0`) and one of its own.
 //!
 //! **What it is, and what of Geyer and Quevedo it uses.** The objective over a sequence
 //! `U = (u_1, ..., u_N)` of switching states is `J(U) = sum_n g_n` (spec §4: the tracking
@@ -13,16 +14,22 @@
 //! them: the tree over the states of each step, depth first in Schnorr-Euchner order,
 //! entering a node only while its bound is inside the sphere (the radius is the cost of
 //! the best sequence so far), and the first radius from the previous optimum shifted by
-//! one step (Section IV-C). Not taken: their change of variables to the unconstrained
-//! solution. In it a prefix also pays for the *relaxed* error it forces on the later steps,
-//! which is tighter than `d_n` only through the switching term (with `lambda_sw = 0` the
-//! unconstrained problem has zero cost), and it applies to l2 only. Instead every node's
-//! bound adds a lower bound on its cost-to-go that holds for l1 and l2 and at every
-//! `lambda_sw`, also 0 ([`super::bounds`]): two consecutive errors cannot both vanish
-//! unless the input that holds the reference is a vertex of the hexagon, and a dynamic
-//! programme over the eight states adds the switching it forces. So a node at step n has
-//! the bound `beta = max(d_n, (d_n + W_n(u_n)) (1 - 2^-45))`, below the rounded cost of
-//! each completion (strictly, unless it is `d_n`; the margins are in `bounds`).
+//! one step (Section IV-C); and, for l2 with `lambda_sw > 0`, their change of variables
+//! to the unconstrained solution, in an equivalent form ([`super::relaxed`]): in it a prefix
+//! also pays for the *relaxed* error it forces on the later steps, and their partial
+//! distance in the transformed space plus the unconstrained optimum equals `d_n + R_n`,
+//! `R_n` the cost-to-go of the relaxed problem (legs real, no limit), which a Riccati
+//! recursion per decision gives as a quadratic in the node's error and legs. It is tighter
+//! than `d_n` only through the switching term (with `lambda_sw = 0` the unconstrained
+//! problem has zero cost) and applies to l2 only. So every node's bound also adds a lower
+//! bound on its cost-to-go that holds for l1 and l2 and at every `lambda_sw`, also 0
+//! ([`super::bounds`]): two consecutive errors cannot both vanish unless the input that
+//! holds the reference is a vertex of the hexagon, and a dynamic programme over the eight
+//! states adds the switching it forces. So a node at step n has the bound
+//! `beta = max(d_n, (d_n + W_n(u_n)) (1 - 2^-45))`, and with l2 and `lambda_sw > 0`
+//! `max(beta, (d_n + R_n - m_n) (1 - 2^-45))` (computed once for each node entered, before
+//! it is expanded), below the rounded cost of each completion (strictly,
+//! unless it is `d_n`; the margins are in `bounds` and `relaxed`).
 //!
 //! **Search.** Children in increasing bound (ties by index); a child is entered only while
 //! its key `(beta, transitions of u_1 from u(k), u_1)` precedes the incumbent's (no
@@ -122,6 +129,19 @@ impl<const H: usize> Search<'_, '_, H> {
         level: usize,
         root: (u32, usize),
     ) {
+        // The relaxed bound of the node itself (step level - 1), before it is expanded: one
+        // quadratic per node entered rather than eight per node expanded. It only raises
+        // the bound its parent tested, so only a raised bound is tested again.
+        let bound = match &self.relaxed {
+            Some(relaxed) => {
+                let b = relaxed.node(bound, acc, i, level - 1, state);
+                if b != bound && !precedes((b, root.0, root.1), self.best) {
+                    return;
+                }
+                b
+            }
+            None => bound,
+        };
         if self.evaluations + N_STATES as u32 > self.budget {
             self.hit = true;
             self.lower = min(self.lower, bound);
@@ -155,25 +175,11 @@ impl<const H: usize> Search<'_, '_, H> {
         });
         let beta: [f64; N_STATES] = core::array::from_fn(|j| self.tail.node(sum[j], level, j));
         // The child of least bound first: when it is outside the sphere (the common case),
-        // so are the rest, and the node is left before its children are ordered. The
-        // relaxed bound only raises bounds, so it is computed only for a node that passes.
-        let outside = |beta: &[f64; N_STATES], best: Key| {
-            let least = min8(beta);
-            least == f64::INFINITY || !precedes((least, root.0, root.1), best)
-        };
-        if outside(&beta, self.best) {
+        // so are the rest, and the node is left before its children are ordered.
+        let least = min8(&beta);
+        if least == f64::INFINITY || !precedes((least, root.0, root.1), self.best) {
             return;
         }
-        let beta = match &self.relaxed {
-            Some(relaxed) => {
-                let beta = relaxed.tighten(&beta, &sum, &children, level);
-                if outside(&beta, self.best) {
-                    return;
-                }
-                beta
-            }
-            None => beta,
-        };
         let order = sorted_by(|k| (beta[k], 0, k));
         for (n, &k) in order.iter().enumerate() {
             // Sorted by bound: once one child is outside the sphere, so are the rest. The
@@ -316,10 +322,6 @@ pub fn decide_sphere_beam<const H: usize>(
     }
     let skip = skip_zero(applied);
     let beta1: [f64; N_STATES] = core::array::from_fn(|j| s.tail.node(level1.g[j], 1, j));
-    let beta1 = match &s.relaxed {
-        Some(relaxed) => relaxed.tighten(&beta1, &level1.g, &level1, 1),
-        None => beta1,
-    };
     let key1 = |j: usize| (beta1[j], transitions(applied, j), j);
     let order = sorted_by(key1);
     for (n, &j) in order.iter().enumerate() {
