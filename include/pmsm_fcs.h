@@ -61,10 +61,13 @@
 // evaluations per decision (about 25 us at horizon 10 on the project's bench machine).
 #define PMSM_FCS_DEFAULT_NODE_BUDGET 4000
 
+// The largest `PmsmFcsConfig.beam_width` (the core's `MAX_BEAM_WIDTH`).
+#define PMSM_FCS_MAX_BEAM_WIDTH 64
+
 // Version of this ABI; it changes whenever a struct's layout or a signature changes
 // (2: sphere decoding, the cost option L1/L2, `node_budget`, the decision's sequence;
-// 3: the decision's `lower_bound` and `gap`).
-#define PMSM_FCS_ABI_VERSION 3
+// 3: the decision's `lower_bound` and `gap`; 4: the config's `beam_width`).
+#define PMSM_FCS_ABI_VERSION 4
 
 // Capacity of `PmsmFcsError.message`, its terminating NUL included.
 #define PMSM_FCS_MESSAGE_CAPACITY 192
@@ -164,6 +167,11 @@ typedef struct PmsmFcsConfig {
   // takes `PMSM_FCS_DEFAULT_NODE_BUDGET`; otherwise at least 9 x horizon. The other
   // strategies ignore it: any value is accepted for them and changes nothing.
   uint32_t node_budget;
+  // Sphere decoding's beam: the nodes per level of a beam whose best sequence is the
+  // search's first radius, 0 (the default: no beam) to `PMSM_FCS_MAX_BEAM_WIDTH`; its
+  // evaluations count in `node_budget` (spec, "Sphere decoding: beam"). The other
+  // strategies ignore it: any value is accepted for them and changes nothing.
+  uint32_t beam_width;
   // Control period [s] (default 30e-6).
   double ts;
   // Weight of the switching effort per leg transition, >= 0 (default 0, spec §4).
@@ -348,7 +356,8 @@ PmsmFcsStatus pmsm_fcs_motor_paper(struct PmsmFcsMotorParams *motor);
 
 // Fills `config` with the defaults (the Python `Controller`'s): IM, the strategy's default
 // horizon, `ts = 30 us`, `lambda_sw = 0`, terminal IM cost, the L1 cost (the paper's),
-// `angle_offset = 0`, the default node budget (0), and `size = sizeof(PmsmFcsConfig)`.
+// `angle_offset = 0`, the default node budget (0), no beam (0), and
+// `size = sizeof(PmsmFcsConfig)`.
 //
 // # Safety
 // `config` is NULL or points to writable memory for a `PmsmFcsConfig`.

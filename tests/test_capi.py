@@ -86,6 +86,14 @@ def configs() -> list[tuple[str, pf.MotorParams, dict]]:
         ("sphere-8-l2-budget-300-warm", PAPER, {"strategy": "sphere", "horizon": 8, "cost": "l2",
                                                 "node_budget": 300, "warm": "chain"}),
         ("sphere-5-budget-100", PAPER, {"strategy": "sphere", "horizon": 5, "node_budget": 100}),
+        # The beam (its best sequence the first radius), also with a budget it fills.
+        ("sphere-10-l2-sw-beam-24-budget-2500-warm", PAPER,
+         {"strategy": "sphere", "horizon": 10, "cost": "l2", "lambda_sw": 0.146,
+          "node_budget": 2500, "beam_width": 24, "warm": "chain"}),
+        ("sphere-6-beam-64-budget-min", PAPER, {"strategy": "sphere", "horizon": 6,
+                                                "beam_width": 64, "node_budget": 54}),
+        ("sphere-8-l2-beam-3-given", PAPER, {"strategy": "sphere", "horizon": 8, "cost": "l2",
+                                             "beam_width": 3, "warm": "given"}),
         ("sphere-3-l2-budget-large", PAPER, {"strategy": "sphere", "horizon": 3, "cost": "l2",
                                              "node_budget": 16_777_216}),
         # Given warm starts of every length (none, one state, past the horizon), also to
@@ -176,18 +184,19 @@ def decisions(ctrl: pf.Controller, states: list[tuple], warm: str) -> list:
 def write_vectors(path: Path) -> tuple[int, int]:
     """The vectors file the C test reads; returns (configurations, decisions)."""
     states = state_set()
-    lines = ["pmsm-fcs-capi-vectors 2", f"states {len(states)}"]
+    lines = ["pmsm-fcs-capi-vectors 3", f"states {len(states)}"]
     for s in states:
         lines.append("s " + " ".join(_hex(v) for v in s[:6]) + f" {s[6]}")
     cases = configs()
     for name, motor, opts in cases:
         kwargs = {"ts": 30e-6, "lambda_sw": 0.0, "im_cost": "terminal", "angle_offset": 0.0,
-                  "cost": "l1", "node_budget": None}  # fmt: skip
+                  "cost": "l1", "node_budget": None, "beam_width": None}  # fmt: skip
         kwargs.update(opts)
         warm = kwargs.pop("warm", "cold")
         ctrl = pf.Controller(motor, **kwargs)
         horizon = 0 if kwargs["horizon"] is None else kwargs["horizon"]
         node_budget = 0 if kwargs["node_budget"] is None else kwargs["node_budget"]
+        beam_width = 0 if kwargs["beam_width"] is None else kwargs["beam_width"]
         m = [motor.rs, motor.ld, motor.lq, motor.psi_f]
         rest = [motor.j, motor.b, motor.vdc, motor.i_max]
         lines.append(
@@ -197,7 +206,7 @@ def write_vectors(path: Path) -> tuple[int, int]:
             + " ".join(_hex(v) for v in rest)
             + f" {bench_capi.STRATEGY_CODES[kwargs['strategy']]} {horizon}"
             f" {bench_capi.IM_COST_CODES[kwargs['im_cost']]}"
-            f" {bench_capi.COST_CODES[kwargs['cost']]} {node_budget} "
+            f" {bench_capi.COST_CODES[kwargs['cost']]} {node_budget} {beam_width} "
             + " ".join(_hex(kwargs[k]) for k in ("ts", "lambda_sw", "angle_offset"))
             + f" {WARM_MODES[warm]}"
         )
@@ -391,7 +400,8 @@ def test_the_shared_library_decides_through_ctypes():
 
     class Config(ctypes.Structure):
         _fields_ = [(n, ctypes.c_uint32) for n in
-                    ("size", "strategy", "horizon", "im_cost", "cost", "node_budget")] + [
+                    ("size", "strategy", "horizon", "im_cost", "cost", "node_budget",
+                     "beam_width")] + [
                     (n, ctypes.c_double) for n in ("ts", "lambda_sw", "angle_offset")]  # fmt: skip
 
     class Measurement(ctypes.Structure):

@@ -90,7 +90,8 @@ static void test_errors(void) {
     CHECK(pmsm_fcs_config_default(&config) == PMSM_FCS_OK, "default config");
     CHECK(config.size == sizeof(PmsmFcsConfig) && config.strategy == PMSM_FCS_STRATEGY_IM &&
               config.horizon == 0 && config.ts == 30e-6 && config.cost == PMSM_FCS_COST_L1 &&
-              config.node_budget == 0 && config.im_cost == PMSM_FCS_IM_COST_TERMINAL,
+              config.node_budget == 0 && config.beam_width == 0 &&
+              config.im_cost == PMSM_FCS_IM_COST_TERMINAL,
           "defaults");
 
     /* The README's decision: IM-2 on the paper motor, state 3, evaluations (8, 16). */
@@ -197,6 +198,21 @@ static void test_errors(void) {
                                   "4000) or at least 9 x horizon = 45, at most 16777216") == 0,
               "%s", err.message);
         bad.node_budget = 45;
+        CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_OK, "%s",
+              err.message);
+        /* The beam: 0 (none) to PMSM_FCS_MAX_BEAM_WIDTH; the error names it. */
+        bad.beam_width = PMSM_FCS_MAX_BEAM_WIDTH + 1;
+        CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_ERR_PARAMETER,
+              "beam");
+        CHECK(strcmp(err.message, "beam_width = 65 is not allowed: expected an integer from 0 "
+                                  "(no beam) to 64 (PMSM_FCS_MAX_BEAM_WIDTH)") == 0,
+              "%s", err.message);
+        bad.beam_width = PMSM_FCS_MAX_BEAM_WIDTH;
+        CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_OK, "%s",
+              err.message);
+        bad.strategy = PMSM_FCS_STRATEGY_IM; /* the others ignore it, as the header says */
+        bad.horizon = 2;
+        bad.beam_width = 1000;
         CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_OK, "%s",
               err.message);
         bad = config;
@@ -604,8 +620,8 @@ static int test_vectors(const char *path) {
         printf("ERROR: cannot open %s\n", path);
         return 2;
     }
-    if (!fgets(line, sizeof line, f) || strncmp(line, "pmsm-fcs-capi-vectors 2\n", 24) != 0) {
-        printf("ERROR: %s is not a vectors file (version 2)\n", path);
+    if (!fgets(line, sizeof line, f) || strncmp(line, "pmsm-fcs-capi-vectors 3\n", 24) != 0) {
+        printf("ERROR: %s is not a vectors file (version 3)\n", path);
         fclose(f);
         return 2;
     }
@@ -650,12 +666,12 @@ static int test_vectors(const char *path) {
             p = line + 7 + used;
             pmsm_fcs_config_default(&config);
             /* motor: rs ld lq psi_f p j b vdc i_max; config: strategy horizon im_cost cost
-             * node_budget ts lambda_sw angle_offset; then the warm-start mode */
+             * node_budget beam_width ts lambda_sw angle_offset; then the warm-start mode */
             if (!read_doubles(&p, mp, 4) || !read_uint(&p, &motor.p) ||
                 !read_doubles(&p, mp + 4, 4) || !read_uint(&p, &config.strategy) ||
                 !read_uint(&p, &config.horizon) || !read_uint(&p, &config.im_cost) ||
                 !read_uint(&p, &config.cost) || !read_uint(&p, &config.node_budget) ||
-                !read_doubles(&p, cf, 3) || !read_uint(&p, &warm) || warm > WARM_GIVEN) {
+                !read_uint(&p, &config.beam_width) || !read_doubles(&p, cf, 3) || !read_uint(&p, &warm) || warm > WARM_GIVEN) {
                 VECTOR_ERROR("config %s unreadable", name);
             }
             motor.rs = mp[0];

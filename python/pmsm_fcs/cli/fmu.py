@@ -41,6 +41,9 @@ def register(subparsers: Any) -> None:
                    help="switching-effort weight per leg transition (spec §4)")  # fmt: skip
     p.add_argument("--node-budget", type=bounded_int(1, 2**31 - 1), default=None,
                    help="sphere decoding's stage-cost evaluations per decision")  # fmt: skip
+    p.add_argument("--beam-width", type=bounded_int(0, 64), default=None,
+                   help="sphere decoding's beam: nodes per level of its first radius, 0 to 64 "
+                   "(default 0: none)")  # fmt: skip
     p.add_argument("--ts", type=bounded(1e-6, 1e-3, "s"), default=30e-6,
                    help="control period = the FMU's step size [s] (default 30e-6)")  # fmt: skip
     p.add_argument("--state0", type=bounded_int(0, 7), default=0,
@@ -56,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
         motor = MotorParams.from_file(args.motor) if args.motor else MotorParams.paper()
         path = export_fmu(args.out, motor, ts=args.ts, strategy=args.strategy,
                           horizon=args.horizon, cost=args.cost, lambda_sw=args.lambda_sw,
-                          node_budget=args.node_budget, state0=args.state0)  # fmt: skip
+                          node_budget=args.node_budget, state0=args.state0,
+                          beam_width=args.beam_width)  # fmt: skip
     except (ParameterError, ValueError) as exc:
         print(f"pmsm-fcs export-fmu: error: {exc}", file=sys.stderr)
         return 2

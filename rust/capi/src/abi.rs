@@ -67,10 +67,12 @@ pub const PMSM_FCS_MAX_HORIZON: usize = 10;
 /// Sphere decoding's node budget when `PmsmFcsConfig.node_budget` is 0: stage-cost
 /// evaluations per decision (about 25 us at horizon 10 on the project's bench machine).
 pub const PMSM_FCS_DEFAULT_NODE_BUDGET: u32 = 4000;
+/// The largest `PmsmFcsConfig.beam_width` (the core's `MAX_BEAM_WIDTH`).
+pub const PMSM_FCS_MAX_BEAM_WIDTH: u32 = 64;
 /// Version of this ABI; it changes whenever a struct's layout or a signature changes
 /// (2: sphere decoding, the cost option L1/L2, `node_budget`, the decision's sequence;
-/// 3: the decision's `lower_bound` and `gap`).
-pub const PMSM_FCS_ABI_VERSION: u32 = 3;
+/// 3: the decision's `lower_bound` and `gap`; 4: the config's `beam_width`).
+pub const PMSM_FCS_ABI_VERSION: u32 = 4;
 /// Capacity of `PmsmFcsError.message`, its terminating NUL included.
 pub const PMSM_FCS_MESSAGE_CAPACITY: usize = 192;
 
@@ -86,6 +88,7 @@ pub const PMSM_FCS_ALIGN: usize = 8;
 
 const _: () = assert!(PMSM_FCS_MAX_HORIZON == core_::MAX_HORIZON);
 const _: () = assert!(PMSM_FCS_DEFAULT_NODE_BUDGET == core_::DEFAULT_NODE_BUDGET);
+const _: () = assert!(PMSM_FCS_MAX_BEAM_WIDTH as usize == core_::MAX_BEAM_WIDTH);
 
 /// The C code of each strategy, in the core's order (`Strategy::ALL`).
 pub(crate) const STRATEGY_CODES: [(u32, Strategy); 5] = [

@@ -73,6 +73,17 @@ pub(crate) fn read_config(c: &PmsmFcsConfig) -> Result<ControllerConfig, Failure
         b if b == 0 || strategy != Strategy::Sphere => core_::DEFAULT_NODE_BUDGET,
         b => b,
     };
+    // Checked here, in the header's names (the core would say MAX_BEAM_WIDTH, and of a float).
+    if strategy == Strategy::Sphere && c.beam_width > PMSM_FCS_MAX_BEAM_WIDTH {
+        return Err((
+            PMSM_FCS_ERR_PARAMETER,
+            Message::Unsigned(
+                "beam_width",
+                c.beam_width,
+                "an integer from 0 (no beam) to 64 (PMSM_FCS_MAX_BEAM_WIDTH)",
+            ),
+        ));
+    }
     Ok(ControllerConfig {
         ts: c.ts,
         strategy,
@@ -82,8 +93,12 @@ pub(crate) fn read_config(c: &PmsmFcsConfig) -> Result<ControllerConfig, Failure
         cost,
         angle_offset: c.angle_offset,
         node_budget,
-        // The C ABI has no beam field (yet): the core's default.
-        beam_width: core_::DEFAULT_BEAM_WIDTH,
+        // Only sphere decoding reads the beam (as the budget): the others get the default.
+        beam_width: if strategy == Strategy::Sphere {
+            c.beam_width
+        } else {
+            core_::DEFAULT_BEAM_WIDTH
+        },
     })
 }
 
@@ -117,7 +132,8 @@ pub unsafe extern "C" fn pmsm_fcs_motor_paper(motor: *mut PmsmFcsMotorParams) ->
 
 /// Fills `config` with the defaults (the Python `Controller`'s): IM, the strategy's default
 /// horizon, `ts = 30 us`, `lambda_sw = 0`, terminal IM cost, the L1 cost (the paper's),
-/// `angle_offset = 0`, the default node budget (0), and `size = sizeof(PmsmFcsConfig)`.
+/// `angle_offset = 0`, the default node budget (0), no beam (0), and
+/// `size = sizeof(PmsmFcsConfig)`.
 ///
 /// # Safety
 /// `config` is NULL or points to writable memory for a `PmsmFcsConfig`.
@@ -134,6 +150,7 @@ pub unsafe extern "C" fn pmsm_fcs_config_default(config: *mut PmsmFcsConfig) -> 
             im_cost: PMSM_FCS_IM_COST_TERMINAL,
             cost: PMSM_FCS_COST_L1,
             node_budget: 0,
+            beam_width: core_::DEFAULT_BEAM_WIDTH,
             ts: 30e-6,
             lambda_sw: 0.0,
             angle_offset: 0.0,

@@ -50,6 +50,11 @@ pub struct PmsmFcsConfig {
     /// takes `PMSM_FCS_DEFAULT_NODE_BUDGET`; otherwise at least 9 x horizon. The other
     /// strategies ignore it: any value is accepted for them and changes nothing.
     pub node_budget: u32,
+    /// Sphere decoding's beam: the nodes per level of a beam whose best sequence is the
+    /// search's first radius, 0 (the default: no beam) to `PMSM_FCS_MAX_BEAM_WIDTH`; its
+    /// evaluations count in `node_budget` (spec, "Sphere decoding: beam"). The other
+    /// strategies ignore it: any value is accepted for them and changes nothing.
+    pub beam_width: u32,
     /// Control period [s] (default 30e-6).
     pub ts: f64,
     /// Weight of the switching effort per leg transition, >= 0 (default 0, spec §4).

@@ -199,6 +199,7 @@ fmi2Status fmu_build_controller(Instance *in) {
     cfg.cost = (uint32_t)v[VR_COST_KIND];
     cfg.im_cost = (uint32_t)v[VR_IM_COST];
     cfg.node_budget = (uint32_t)v[VR_NODE_BUDGET];
+    cfg.beam_width = (uint32_t)v[VR_BEAM_WIDTH];
     cfg.ts = v[VR_TS];
     cfg.lambda_sw = v[VR_LAMBDA_SW];
     cfg.angle_offset = v[VR_ANGLE_OFFSET];

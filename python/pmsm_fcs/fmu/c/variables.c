@@ -66,6 +66,8 @@ static const PmsmFcsFmuVariable VARIABLES[FMU_N_VARIABLES] = {
     [VR_ANGLE_OFFSET] = PAR("controller.angle_offset", FMU_REAL, NULL,
                             "extra fraction of a period in the rotation angle (spec §3)"),
     [VR_STATE0] = PAR("state0", FMU_INTEGER, NULL, "the state applied before the first step"),
+    [VR_BEAM_WIDTH] = PAR("controller.beam_width", FMU_INTEGER, NULL,
+                          "sphere decoding's beam: nodes per level of its first radius (0: none)"),
 };
 
 const PmsmFcsFmuVariable *pmsm_fcs_fmu_variable(uint32_t vr) {
