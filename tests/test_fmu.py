@@ -40,8 +40,9 @@ CONFIGS = {
     "bnb-4": dict(strategy="bnb", horizon=4, angle_offset=0.5),
     "sphere-6": dict(strategy="sphere", horizon=6, cost="l2", lambda_sw=0.02),
     "sphere-8-budget": dict(strategy="sphere", horizon=8, node_budget=200),
-    "sphere-10-beam": dict(strategy="sphere", horizon=10, cost="l2", lambda_sw=0.146,
-                           node_budget=2500, beam_width=24),
+    "sphere-10-beam": dict(
+        strategy="sphere", horizon=10, cost="l2", lambda_sw=0.146, node_budget=2500, beam_width=24
+    ),
 }
 
 
