@@ -1,6 +1,9 @@
-"""hypothesis strategies shared by the property tests."""
+"""hypothesis strategies shared by the property tests, and the comparison of a core decision
+with the reference's."""
 
 from __future__ import annotations
+
+import math
 
 from hypothesis import strategies as st
 
@@ -106,3 +109,21 @@ def extreme_cases(draw):
         draw(states),
     )
     return motor, m
+
+
+def assert_same_decision(d, r) -> None:
+    """The core's decision ``d`` is the reference's ``r``: state, counts, flags and the cost
+    bit for bit (the same operations in the same order; NaN against NaN)."""
+    assert d.state == r.state
+    assert d.evaluations == r.evaluations
+    assert d.limited == r.limited
+    assert d.fault == r.fault
+    assert d.cost == r.cost or (math.isnan(d.cost) and math.isnan(r.cost))
+
+
+def assert_same_sphere_decision(d, r) -> None:
+    """:func:`assert_same_decision`, and sphere decoding's sequence, budget flag and
+    certificate (``lower_bound``, ``gap``) bit for bit."""
+    assert_same_decision(d, r)
+    assert d.sequence == r.sequence and d.budget_hit == r.budget_hit
+    assert (d.lower_bound, d.gap) == (r.lower_bound, r.gap)

@@ -20,6 +20,8 @@ from pmsm_fcs import reference
 
 from strategies import (
     CONFIGS,
+    assert_same_decision,
+    assert_same_sphere_decision,
     costs,
     lambdas,
     measurements,
@@ -40,13 +42,8 @@ EXAMPLES = {
 }
 
 
-def _same(d, r) -> None:
-    assert d.state == r.state
-    assert d.evaluations == r.evaluations
-    assert d.limited == r.limited
-    assert d.fault == r.fault
-    # Bit for bit: the same operations in the same order (see the module docstring).
-    assert d.cost == r.cost or (math.isnan(d.cost) and math.isnan(r.cost))
+# Bit for bit: the same operations in the same order (see the module docstring).
+_same = assert_same_decision
 
 
 @pytest.mark.parametrize(("strategy", "horizon"), CONFIGS)
@@ -220,10 +217,8 @@ def test_sphere_equals_the_reference_decoder(horizon):
         )
         d = pf.Controller(motor, **kw).decide(*m, previous=previous)
         r = reference.Controller(motor, **kw).decide(*m, previous=previous)
-        _same(d, r)
-        assert d.sequence == r.sequence and d.budget_hit == r.budget_hit
-        # The certificate, bit for bit; a gap only where the budget stopped the search.
-        assert (d.lower_bound, d.gap) == (r.lower_bound, r.gap)
+        # The certificate too, bit for bit; a gap only where the budget stopped the search.
+        assert_same_sphere_decision(d, r)
         assert d.lower_bound <= d.cost and (d.budget_hit or d.gap == 0.0)
         assert d.sequence[0] == d.state
         assert sum(d.evaluations) <= pf.Controller(motor, **kw).node_budget
@@ -248,9 +243,7 @@ def test_sphere_equals_the_reference_decoder_at_long_horizons_with_small_budgets
         kw = dict(strategy="sphere", horizon=horizon, lambda_sw=lam, cost=cost, node_budget=budget)
         d = pf.Controller(motor, **kw).decide(*m, previous=previous)
         r = reference.Controller(motor, **kw).decide(*m, previous=previous)
-        _same(d, r)
-        assert d.sequence == r.sequence and d.budget_hit == r.budget_hit
-        assert (d.lower_bound, d.gap) == (r.lower_bound, r.gap)
+        assert_same_sphere_decision(d, r)
 
     check()
 

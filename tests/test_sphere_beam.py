@@ -6,8 +6,6 @@ the exact search (``MAX_NODE_BUDGET``) on random and closed-loop states at N <= 
 
 from __future__ import annotations
 
-import math
-
 import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
@@ -15,7 +13,14 @@ from hypothesis import strategies as st
 import pmsm_fcs as pf
 from pmsm_fcs import reference
 
-from strategies import costs, lambdas, measurements, motors, previous_sequences
+from strategies import (
+    assert_same_sphere_decision,
+    costs,
+    lambdas,
+    measurements,
+    motors,
+    previous_sequences,
+)
 
 
 def _most(horizon: int, width: int) -> int:
@@ -42,11 +47,7 @@ def test_the_beam_equals_the_reference(horizon):
                   node_budget=budget, beam_width=width)  # fmt: skip
         d = pf.Controller(motor, **kw).decide(*m, previous=previous)
         r = reference.Controller(motor, **kw).decide(*m, previous=previous)
-        assert (d.state, d.evaluations, d.limited, d.fault) == (
-            r.state, r.evaluations, r.limited, r.fault)  # fmt: skip
-        assert d.cost == r.cost or (math.isnan(d.cost) and math.isnan(r.cost))
-        assert d.sequence == r.sequence and d.budget_hit == r.budget_hit
-        assert (d.lower_bound, d.gap) == (r.lower_bound, r.gap)
+        assert_same_sphere_decision(d, r)
         assert sum(d.evaluations) <= budget
 
     check()

@@ -351,10 +351,10 @@ def thd_phases(
     checked = [_check_thd_args(x, fs, f1, n_harmonics) for x in xs]
     if not checked:
         raise ParameterError("xs = [] is not allowed: expected at least one signal")
-    w = np.stack([c[0] for c in checked]) if len({c[0].shape for c in checked}) == 1 else None
-    if w is None:
-        shapes = [c[0].shape for c in checked]
+    shapes = [c[0].shape for c in checked]
+    if len(set(shapes)) != 1:
         raise ArrayShapeError(f"xs have shapes {shapes}, not allowed: expected one length")
+    w = np.stack([c[0] for c in checked])
     fs, f1 = checked[0][1], checked[0][2]
     spp = fs / f1
     available = _whole_periods(w.shape[1], spp)

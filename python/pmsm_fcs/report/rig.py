@@ -12,6 +12,7 @@ from ..analysis import verdicts as _rule
 from ..experiments.paper import PAPER, find_record
 from .findings import _abs, _rel_text, compare, scalar_verdict
 from .tables import _mci, _paper_rel, _stat
+from .timings import section_timing
 
 #: The claims: key, text, and the paper's relative change [%] (new against old).
 CLAIMS = {
@@ -100,7 +101,7 @@ def rig_markdown(
     md.append(
         "\nThe sizes are not compared, only the directions: the rig's own noise, its "
         "encoder's filtering and its speed-loop gains are not given by the paper, and each "
-        "moves the absolute THD and offsets." + _timing(timing) + "\n"
+        "moves the absolute THD and offsets." + section_timing(timing) + "\n"
     )
     return md
 
@@ -124,15 +125,6 @@ def _quantum(recs: Sequence[dict], summary: Mapping[str, Any]) -> list[str]:
 
 def _mean(xs: Sequence[float]) -> str:
     return f"{sum(xs) / len(xs):.2f}"
-
-
-def _timing(t: Optional[Mapping[str, Any]]) -> str:
-    if not t:
-        return ""
-    return (
-        f" Its runs took {t['cpu_s']:.1f} s of worker CPU ({t['periods']:,} periods, "
-        f"{t['ensembles']} ensembles)."
-    )
 
 
 def findings(summary: Mapping[str, Any]) -> list[str]:

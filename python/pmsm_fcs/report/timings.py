@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, Optional
 
 
@@ -48,4 +49,16 @@ def timings_markdown(timings: Optional[dict[str, Any]]) -> str:
     return text + "\n" + "\n".join(rows) + "\n"
 
 
-__all__ = ["timings_markdown"]
+def section_timing(t: Optional[Mapping[str, Any]], seconds: str = "cpu_s",
+                   what: str = "worker CPU") -> str:  # fmt: skip
+    """The sentence a section's text ends with: its runs' seconds (``timings[seconds]``,
+    ``"cpu_s"`` or ``"wall_s"``), periods and ensembles; empty without timings."""
+    if not t:
+        return ""
+    return (
+        f" Its runs took {t[seconds]:.1f} s of {what} ({t['periods']:,} periods, "
+        f"{t['ensembles']} ensembles)."
+    )
+
+
+__all__ = ["section_timing", "timings_markdown"]

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from typing import Any, Optional
 
 from ..analysis.verdicts import DOES_NOT, NOT_RESOLVED, REPRODUCES
+from .timings import section_timing
 
 #: The verdict of the claim "X lower than FOC + SVPWM", in the words of the comparison.
 WORDS = {REPRODUCES: "lower", DOES_NOT: "higher", NOT_RESOLVED: "not resolved"}
@@ -60,15 +61,6 @@ def _table(
     return out
 
 
-def _timing(t: Optional[Mapping[str, Any]]) -> str:
-    if not t:
-        return ""
-    return (
-        f" Its runs took {t['wall_s']:.1f} s of worker time ({t['periods']:,} periods, "
-        f"{t['ensembles']} ensembles)."
-    )
-
-
 def yardstick_markdown(
     ys: Mapping[str, Any], figure: Optional[str], timing: Optional[Mapping[str, Any]] = None
 ) -> list[str]:
@@ -89,7 +81,7 @@ def yardstick_markdown(
         f'The claim judged by the report\'s rule: "{ys["claim"]}"; a cell says *lower* '
         "(reproduces), *higher* (does not reproduce) or *not resolved* (the Welch interval "
         "of the difference contains 0); '-': the front does not reach that f_sw."
-        + _timing(timing)
+        + section_timing(timing, "wall_s", "worker time")
         + "\n",
     ]
     for m in ("td", "thd50"):
@@ -126,7 +118,9 @@ def regime_markdown(
         f'x of each row is FOC\'s measured pulse number. Claim: "{rg["claim"]}" (Geyer and '
         "Quevedo 2015: long horizons beat SVM at low switching frequency); cells as in the "
         "section above; 'lowest' gives the winner and its margin over the next, in "
-        "percentage points with the Welch interval." + _timing(timing) + "\n",
+        "percentage points with the Welch interval."
+        + section_timing(timing, "wall_s", "worker time")
+        + "\n",
     ]
     for sp in rg["speeds"]:
         curves = [k for k in labels if k != "foc_svpwm"]

@@ -117,11 +117,12 @@ class Results:
         if not (math.isfinite(t0) and math.isfinite(t1) and t0 < t1):
             raise ParameterError(f"window ({t0!r}, {t1!r}) is not allowed: expected finite t0 < t1")
         lo, hi = t0 - 1e-12, t1 - 1e-12
-        if self._increasing():
-            keep: Any = slice(*np.searchsorted(self.t, [lo, hi], side="left"))
+        t = self.t
+        if len(t) < 2 or bool(np.all(t[1:] >= t[:-1])):
+            keep: Any = slice(*np.searchsorted(t, [lo, hi], side="left"))
             empty = keep.start >= keep.stop
         else:
-            keep = (self.t >= lo) & (self.t < hi)
+            keep = (t >= lo) & (t < hi)
             empty = not keep.any()
         if empty:
             raise ParameterError(
@@ -132,14 +133,6 @@ class Results:
         arrays = {k: _part(v, keep) for k, v in self.arrays().items()}
         extra = {k: _part(v, keep) for k, v in self.extras().items()}
         return Results(**arrays, metadata=meta, **extra)
-
-    def _increasing(self) -> bool:
-        """Whether ``t`` never decreases (checked once per run: the windows slice then)."""
-        got = self.__dict__.get("_t_increasing")
-        if got is None or got[0] is not self.t:
-            got = (self.t, bool(len(self.t) < 2 or np.all(self.t[1:] >= self.t[:-1])))
-            self.__dict__["_t_increasing"] = got
-        return got[1]
 
     def extras(self) -> dict[str, np.ndarray]:
         """The arrays beyond :data:`RESULT_FIELDS` that this run has (``duty``,
