@@ -50,6 +50,18 @@ def _none() -> Tail:
     return Tail([[0.0] * 8 for _ in range(MAX_HORIZON)])
 
 
+def scale_of(ctrl, st: _Step) -> float:
+    """The scale ``S`` of the rounding margins (``bounds::scale`` in the core)."""
+    a11, a12, a21, a22 = ctrl._a_d, st.b_d, st.c_q, ctrl._a_q
+    r = st.ref
+    big = 0.0
+    for step in st.inputs:
+        for d, q in step:
+            big = _max(_max(big, abs(d)), abs(q))
+    norm_a = abs(a11) + abs(a12) + abs(a21) + abs(a22)
+    return (1.0 + norm_a) * (ctrl.motor.i_max + abs(r[0]) + abs(r[1])) + abs(st.f_q) + big
+
+
 def tail_of(ctrl, st: _Step) -> Tail:
     """The bound of one decision (``Tail::of`` in the core)."""
     horizon = ctrl.horizon
@@ -57,12 +69,7 @@ def tail_of(ctrl, st: _Step) -> Tail:
     r = st.ref
     f = ctrl._free(st, r[0], r[1])
     w = (r[0] - f[0], r[1] - f[1])
-    big = 0.0
-    for step in st.inputs:
-        for d, q in step:
-            big = _max(_max(big, abs(d)), abs(q))
-    norm_a = abs(a11) + abs(a12) + abs(a21) + abs(a22)
-    scale = (1.0 + norm_a) * (ctrl.motor.i_max + abs(r[0]) + abs(r[1])) + abs(st.f_q) + big
+    scale = scale_of(ctrl, st)
     if not math.isfinite(scale * scale) or horizon < 3:
         return _none()
     pair = _pair_bound(a11, a12, a21, a22, ctrl._l2, scale)

@@ -51,6 +51,7 @@ class Controller(_Searches):
         cost: str = _core.DEFAULT_COST,
         node_budget: Optional[int] = None,
         beam_width: Optional[int] = None,
+        relaxed_bound: bool = False,
     ) -> None:
         m = (
             motor
@@ -114,6 +115,11 @@ class Controller(_Searches):
                 "(no beam) to 64 (MAX_BEAM_WIDTH)"
             )
         self.beam_width = beam_width
+        if not isinstance(relaxed_bound, bool):
+            raise ParameterError(
+                f"relaxed_bound = {relaxed_bound!r} is not allowed: expected True or False"
+            )
+        self.relaxed_bound = relaxed_bound
         self._l2 = cost == "l2"
         # Per-controller constants of eq. 4-5.
         g = ts / m.ld

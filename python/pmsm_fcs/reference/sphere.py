@@ -1,11 +1,13 @@
 """Sphere decoding in the reference controller, operation by operation as
 ``rust/core/src/search/sphere.rs`` (which explains it): depth first, children in increasing
-bound (partial distance plus the cost-to-go bound of :mod:`.bounds`), a node entered only
-while its bound precedes the incumbent's key, the first radius from the previous sequence
-shifted by one step (its last state re-chosen among the eight when the budget leaves room
-for the first dive), then the best of a beam (:mod:`.beam`) when ``beam_width > 0``, one
-zero vector per node when ``lambda_sw = 0``, a node budget in evaluations, and the least
-bound left unexplored when the budget stops the search."""
+bound (partial distance plus the cost-to-go bound of :mod:`.bounds`, tightened by the
+relaxed problem's cost-to-go of :mod:`.relaxed` with ``relaxed_bound``, l2 and
+``lambda_sw > 0``), a node entered only while its bound precedes the incumbent's key, the
+first radius from the previous sequence shifted by one step (its last state re-chosen among
+the eight when the budget leaves room for the first dive), then the best of a beam
+(:mod:`.beam`) when ``beam_width > 0``, one zero vector per node when ``lambda_sw = 0``, a
+node budget in evaluations, and the least bound left unexplored when the budget stops the
+search."""
 
 from __future__ import annotations
 
@@ -14,6 +16,7 @@ from .beam import beam
 from .bounds import tail_of
 from .order import _add, _best_index, _precedes
 from .params import INF
+from .relaxed import relaxed_of
 from .step import _Step
 
 
@@ -42,6 +45,7 @@ class _Sphere:
         horizon, budget = self.horizon, self.node_budget
         dedup = self.lambda_sw == 0.0
         tail = tail_of(self, st)
+        relaxed = relaxed_of(self, st) if self.relaxed_bound else None
         evals = 8
         hit = False
         lower = INF
@@ -88,6 +92,13 @@ class _Sphere:
         def descend(i, state: int, node: tuple[float, float], level: int, root) -> None:
             nonlocal evals, hit, best, best_seq, lower
             acc, bound = node
+            if relaxed is not None:
+                # The node's own relaxed bound, before it is expanded; only a raised bound
+                # is tested again.
+                b = relaxed.node(bound, acc, i, level - 1, state)
+                if b != bound and not _precedes((b, root[0], root[1]), best):
+                    return
+                bound = b
             if evals + 8 > budget:
                 hit = True
                 lower = _min(lower, bound)

@@ -6,7 +6,7 @@ use crate::model::PredictionModel;
 use crate::params::{ControllerConfig, Error, MotorParams, Strategy, MAX_HORIZON};
 use crate::search::{
     decide_bnb, decide_full, decide_full_with, decide_im, decide_im_inline, decide_single,
-    decide_sphere_beam, Decision, Outcome, Tree,
+    decide_sphere_with, Decision, Outcome, SphereOptions, Tree,
 };
 use crate::simd::{self, Kernel};
 use crate::switching::{nearest_zero_vector, N_STATES, TRANSITIONS};
@@ -195,13 +195,17 @@ impl Controller {
         previous: &[u8],
     ) -> Outcome {
         let (tree, i1) = self.tree::<H>(m, applied);
-        decide_sphere_beam(
+        let options = SphereOptions {
+            budget: self.config.node_budget,
+            beam_width: self.config.beam_width,
+            relaxed_bound: self.config.relaxed_bound,
+        };
+        decide_sphere_with(
             &tree,
             i1,
             applied,
             previous,
-            self.config.node_budget,
-            self.config.beam_width,
+            options,
             self.config.lambda_sw == 0.0,
         )
     }

@@ -257,6 +257,12 @@ pub struct ControllerConfig {
     /// most work, `8 beam_width (horizon - 1)`, and the first dive. Only `Sphere` reads it;
     /// default [`DEFAULT_BEAM_WIDTH`].
     pub beam_width: u32,
+    /// Sphere decoding with Geyer and Quevedo's bound as well (spec, "Sphere decoding:
+    /// bounds and certificate": the relaxed problem's cost-to-go), where it applies
+    /// (`cost = l2`, `lambda_sw > 0`, its gate); elsewhere it changes nothing. It lowers the
+    /// evaluations, not the time per decision (docs/sphere-decoding.md), so it is off by
+    /// default. Only `Sphere` reads it.
+    pub relaxed_bound: bool,
 }
 
 impl ControllerConfig {
@@ -272,6 +278,7 @@ impl ControllerConfig {
             angle_offset: 0.0,
             node_budget: DEFAULT_NODE_BUDGET,
             beam_width: DEFAULT_BEAM_WIDTH,
+            relaxed_bound: false,
         }
     }
 

@@ -80,20 +80,11 @@ impl Tail {
     /// The bound of decision `tree` (see the module docstring).
     pub fn of<const H: usize>(tree: &Tree<'_, H>) -> Tail {
         let cost = &tree.cost;
-        let (a, f_q) = tree.model.matrix(&tree.speed);
+        let (a, _) = tree.model.matrix(&tree.speed);
         let r = cost.reference;
         let f = tree.model.free_response(&tree.speed, r);
         let w = Vector2::new(r.x - f.x, r.y - f.y);
-        let mut big: f64 = 0.0;
-        for step in &tree.inputs {
-            for j in 0..N_STATES {
-                big = big.max(abs(step.d[j])).max(abs(step.q[j]));
-            }
-        }
-        // Every current of a feasible node is within i_max per axis, and the free
-        // response multiplies it (and the reference) by A.
-        let norm_a = abs(a[0]) + abs(a[1]) + abs(a[2]) + abs(a[3]);
-        let scale = (1.0 + norm_a) * (cost.i_max + abs(r.x) + abs(r.y)) + abs(f_q) + big;
+        let scale = scale(tree);
         if !(scale * scale).is_finite() || H < 3 {
             return Self::NONE;
         }
@@ -116,6 +107,22 @@ impl Tail {
         }
         tail
     }
+}
+
+/// The scale `S` of the rounding margins: it bounds every current of a feasible node (within
+/// `i_max` per axis), the reference, their free responses (`A` times them, plus `f_q`) and
+/// every input term of the decision (also used by [`super::relaxed`]).
+pub(super) fn scale<const H: usize>(tree: &Tree<'_, H>) -> f64 {
+    let (a, f_q) = tree.model.matrix(&tree.speed);
+    let r = tree.cost.reference;
+    let mut big: f64 = 0.0;
+    for step in &tree.inputs {
+        for j in 0..N_STATES {
+            big = big.max(abs(step.d[j])).max(abs(step.q[j]));
+        }
+    }
+    let norm_a = abs(a[0]) + abs(a[1]) + abs(a[2]) + abs(a[3]);
+    (1.0 + norm_a) * (tree.cost.i_max + abs(r.x) + abs(r.y)) + abs(f_q) + big
 }
 
 /// `min_u' lambda T(u, u') + add(u') + next(u')` for each u (the sum formed in this order).

@@ -8,6 +8,7 @@ mod bnb;
 mod bounds;
 mod full;
 mod im;
+mod relaxed;
 mod single;
 mod sphere;
 
@@ -15,8 +16,9 @@ pub use bnb::decide_bnb;
 pub use bounds::Tail;
 pub use full::{decide_full, decide_full_with};
 pub use im::{decide_im, decide_im_inline};
+pub use relaxed::{Relaxed, LEGS};
 pub use single::decide_single;
-pub use sphere::{decide_sphere, decide_sphere_beam};
+pub use sphere::{decide_sphere, decide_sphere_beam, decide_sphere_with, SphereOptions};
 
 pub use crate::cost::Children;
 

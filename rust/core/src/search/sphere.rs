@@ -1,7 +1,8 @@
 //! Sphere decoding of the multistep problem: the decision of full enumeration (eq. 10-13,
 //! same cost, same tie rule of spec §4) up to horizon 10, by a depth-first branch and bound
 //! in the manner of Geyer and Quevedo ("Multistep finite control set model predictive
-//! control for power electronics", IEEE TPEL 29(12), 2014), with a bound of its own.
+//! control for power electronics", IEEE TPEL 29(12), 2014), with a bound of its own and,
+//! on request (`relaxed_bound`; l2, `lambda_sw > 0`), their relaxed bound.
 //!
 //! **What it is, and what of Geyer and Quevedo it uses.** The objective over a sequence
 //! `U = (u_1, ..., u_N)` of switching states is `J(U) = sum_n g_n` (spec §4: the tracking
@@ -13,16 +14,24 @@
 //! them: the tree over the states of each step, depth first in Schnorr-Euchner order,
 //! entering a node only while its bound is inside the sphere (the radius is the cost of
 //! the best sequence so far), and the first radius from the previous optimum shifted by
-//! one step (Section IV-C). Not taken: their change of variables to the unconstrained
-//! solution. In it a prefix also pays for the *relaxed* error it forces on the later steps,
-//! which is tighter than `d_n` only through the switching term (with `lambda_sw = 0` the
-//! unconstrained problem has zero cost), and it applies to l2 only. Instead every node's
-//! bound adds a lower bound on its cost-to-go that holds for l1 and l2 and at every
-//! `lambda_sw`, also 0 ([`super::bounds`]): two consecutive errors cannot both vanish
-//! unless the input that holds the reference is a vertex of the hexagon, and a dynamic
-//! programme over the eight states adds the switching it forces. So a node at step n has
-//! the bound `beta = max(d_n, (d_n + W_n(u_n)) (1 - 2^-45))`, below the rounded cost of
-//! each completion (strictly, unless it is `d_n`; the margins are in `bounds`).
+//! one step (Section IV-C); and, when the configuration asks for it (`relaxed_bound`, off
+//! by default: it saves evaluations but costs more time than they do, measured in
+//! docs/sphere-decoding.md), for l2 with `lambda_sw > 0`, their change of variables
+//! to the unconstrained solution, in an equivalent form ([`super::relaxed`]): in it a prefix
+//! also pays for the *relaxed* error it forces on the later steps, and their partial
+//! distance in the transformed space plus the unconstrained optimum equals `d_n + R_n`,
+//! `R_n` the cost-to-go of the relaxed problem (legs real, no limit), which a Riccati
+//! recursion per decision gives as a quadratic in the node's error and legs. It is tighter
+//! than `d_n` only through the switching term (with `lambda_sw = 0` the unconstrained
+//! problem has zero cost) and applies to l2 only. So every node's bound adds a lower
+//! bound on its cost-to-go that holds for l1 and l2 and at every `lambda_sw`, also 0
+//! ([`super::bounds`]): two consecutive errors cannot both vanish unless the input that
+//! holds the reference is a vertex of the hexagon, and a dynamic programme over the eight
+//! states adds the switching it forces. So a node at step n has the bound
+//! `beta = max(d_n, (d_n + W_n(u_n)) (1 - 2^-45))`, and with the relaxed bound
+//! `max(beta, (d_n + R_n - m_n) (1 - 2^-45))` (computed once for each node entered, before
+//! it is expanded), below the rounded cost of each completion (strictly,
+//! unless it is `d_n`; the margins are in `bounds` and `relaxed`).
 //!
 //! **Search.** Children in increasing bound (ties by index); a child is entered only while
 //! its key `(beta, transitions of u_1 from u(k), u_1)` precedes the incumbent's (no
@@ -58,7 +67,7 @@
 //! sequence was found by then the limit fallback applies and `limited` is set.
 
 use super::beam::{beam, Key, Root};
-use super::{finish, first_in_order, min, min8, precedes, Counts, Outcome, Tail, Tree};
+use super::{finish, first_in_order, min, min8, precedes, Counts, Outcome, Relaxed, Tail, Tree};
 use crate::params::{MAX_BEAM_WIDTH, MAX_HORIZON};
 use crate::switching::{transitions, N_STATES};
 use nalgebra::Vector2;
@@ -95,6 +104,8 @@ struct Search<'t, 'a, const H: usize> {
     tree: &'t Tree<'a, H>,
     /// The cost-to-go bounds of this decision (`search::bounds`).
     tail: Tail,
+    /// The relaxed problem's cost-to-go, where it applies (`search::relaxed`).
+    relaxed: Option<Relaxed<H>>,
     best: Key,
     best_seq: [u8; H],
     path: [u8; H],
@@ -120,6 +131,19 @@ impl<const H: usize> Search<'_, '_, H> {
         level: usize,
         root: (u32, usize),
     ) {
+        // The relaxed bound of the node itself (step level - 1), before it is expanded: one
+        // quadratic per node entered rather than eight per node expanded. It only raises
+        // the bound its parent tested, so only a raised bound is tested again.
+        let bound = match &self.relaxed {
+            Some(relaxed) => {
+                let b = relaxed.node(bound, acc, i, level - 1, state);
+                if b != bound && !precedes((b, root.0, root.1), self.best) {
+                    return;
+                }
+                b
+            }
+            None => bound,
+        };
         if self.evaluations + N_STATES as u32 > self.budget {
             self.hit = true;
             self.lower = min(self.lower, bound);
@@ -232,6 +256,7 @@ pub fn decide_sphere<const H: usize>(
 /// [`decide_sphere`] whose first radius is also the best sequence of a beam of `width`
 /// nodes per level ([`super::beam`]), run after the warm start when `width > 0`, `H >= 3`
 /// and the budget leaves room for the beam's most work and the first dive after it.
+/// Without the relaxed bound: [`decide_sphere_with`].
 pub fn decide_sphere_beam<const H: usize>(
     tree: &Tree<'_, H>,
     i1: Vector2<f64>,
@@ -241,11 +266,50 @@ pub fn decide_sphere_beam<const H: usize>(
     width: u32,
     dedup: bool,
 ) -> Outcome {
+    let options = SphereOptions {
+        budget,
+        beam_width: width,
+        relaxed_bound: false,
+    };
+    decide_sphere_with(tree, i1, applied, previous, options, dedup)
+}
+
+/// What a sphere decoding may do besides its tree (the controller's configuration).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SphereOptions {
+    /// The node budget in stage-cost evaluations.
+    pub budget: u32,
+    /// The beam's nodes per level (0: no beam).
+    pub beam_width: u32,
+    /// Geyer and Quevedo's bound beside the hexagon bound ([`super::relaxed`]), where it
+    /// applies.
+    pub relaxed_bound: bool,
+}
+
+/// [`decide_sphere_beam`] with all of [`SphereOptions`].
+pub fn decide_sphere_with<const H: usize>(
+    tree: &Tree<'_, H>,
+    i1: Vector2<f64>,
+    applied: usize,
+    previous: &[u8],
+    options: SphereOptions,
+    dedup: bool,
+) -> Outcome {
+    let SphereOptions {
+        budget,
+        beam_width: width,
+        relaxed_bound,
+    } = options;
     let mut counts = Counts::default();
     let level1 = tree.expand(i1, applied, 1, &mut counts);
     let mut s = Search {
         tree,
         tail: Tail::of(tree),
+        relaxed: if relaxed_bound {
+            Relaxed::of(tree)
+        } else {
+            None
+        },
         best: NONE,
         best_seq: [0; H],
         path: [0; H],
