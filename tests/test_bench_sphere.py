@@ -70,3 +70,23 @@ def test_the_beam_rows_carry_their_width(states):
     assert "| 300, K = 4 |" in sphere.format_rows(rows)
     (default,) = sphere.frontier(states, budgets=(300,), horizon=6, length=20, passes=1)[:1]
     assert default["beam_width"] == _core.DEFAULT_BEAM_WIDTH
+
+
+def test_the_relaxed_rows_use_the_bound_and_save_evaluations(states):
+    # Geyer and Quevedo's bound at the default budget beside the same cells without it:
+    # the same windows and warm starts, so the exact optima are the same and the bound can
+    # only remove nodes (fewer evaluations in the mean, at lambda_sw > 0).
+    rows = sphere.relaxed(states, horizons=(7,), length=20, passes=1)
+    motor = _core.MotorParams.paper()
+    assert [r["lambda_sw"] for r in rows] == sphere.lambdas(motor)
+    assert all(r["relaxed_bound"] and r["unflagged"] == 0 for r in rows)
+    assert "| 4000, relaxed |" in sphere.format_rows(rows)
+    wins = sphere.windows(states, 20)
+    for r in rows:
+        plain = sphere.cell(motor, 7, r["lambda_sw"], r["node_budget"], states, wins,
+                            timed=False)  # fmt: skip
+        assert not plain["relaxed_bound"]
+        if r["lambda_sw"] == 0.0:
+            assert r["evaluations"] == plain["evaluations"]
+        else:
+            assert r["evaluations"]["mean"] < plain["evaluations"]["mean"]

@@ -297,6 +297,8 @@ def test_an_implausible_motor_is_warned_about_not_refused(tmp_path, capsys):
         (["--strategy", "single", "--node-budget", "5"],
          "--node-budget is ignored by --strategy single"),
         (["--strategy", "im", "--beam-width", "4"], "--beam-width is ignored by --strategy im"),
+        (["--strategy", "bnb", "--relaxed-bound"],
+         "--relaxed-bound is ignored by --strategy bnb"),
         (["--strategy", "full", "--im-cost", "accumulated"],
          "--im-cost is ignored by --strategy full"),
         (["--eso-gains", "bandwidth"], "--eso-gains is ignored by the pi speed loop"),

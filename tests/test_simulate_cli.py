@@ -138,14 +138,14 @@ def test_every_option_reaches_the_configuration(tmp_path, capsys):
     path = tmp_path / "r.npz"
     args = [*DRIVE, "--strategy", "sphere", "--horizon", "2", "--cost", "l2", "--lambda-sw",
             "0.1", "--angle-offset", "0.5", "--node-budget", "500", "--beam-width", "3",
-            "--id-ref", "mtpa", "--iq-limit", "4.5", "--dead-time", "1e-6", "--alpha", "100",
-            "--ts", "50e-6", "--out", str(path)]  # fmt: skip
+            "--relaxed-bound", "--id-ref", "mtpa", "--iq-limit", "4.5", "--dead-time", "1e-6",
+            "--alpha", "100", "--ts", "50e-6", "--out", str(path)]  # fmt: skip
     code, out, err = run_cli(args, capsys)
     assert code == 0, err
     meta = sim.Results.load_npz(path).metadata
     want = dict(strategy="sphere", horizon=2, cost="l2", lambda_sw=0.1, angle_offset=0.5,
-                node_budget=500, beam_width=3, i_d_ref="mtpa", i_q_limit=4.5, dead_time=1e-6,
-                alpha=100.0, ts=50e-6)  # fmt: skip
+                node_budget=500, beam_width=3, relaxed_bound=True, i_d_ref="mtpa",
+                i_q_limit=4.5, dead_time=1e-6, alpha=100.0, ts=50e-6)  # fmt: skip
     assert {k: meta[k] for k in want} == want
     assert "iq* limit 4.500 A" in out and "dead time 1 us" in out
 

@@ -170,6 +170,7 @@ class Controller:
         cost: str = "l1",
         node_budget: Optional[int] = None,
         beam_width: Optional[int] = None,
+        relaxed_bound: bool = False,
     ) -> Controller: ...
     def decide(
         self,
@@ -228,6 +229,8 @@ class Controller:
     def node_budget(self) -> int: ...
     @property
     def beam_width(self) -> int: ...
+    @property
+    def relaxed_bound(self) -> bool: ...
     @property
     def simd_level(self) -> str: ...
     @property

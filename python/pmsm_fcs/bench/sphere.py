@@ -2,8 +2,9 @@
 recorded states (:func:`optimality`, in each sphere row of the JSON), and the honest table
 (:func:`table`, ``pmsm-fcs bench --sphere-table``): how often the budgeted search is not
 optimal, how far from the optimum it says it may be, and what it costs; with the budget's
-frontier at N = 10 (:func:`frontier`) and the beam's (:func:`beams`, rows with
-``beam_width``).
+frontier at N = 10 (:func:`frontier`), the beam's (:func:`beams`, rows with
+``beam_width``) and Geyer and Quevedo's bound at N = 8 to 10 (:func:`relaxed`, rows with
+``relaxed_bound``).
 
 For each horizon N and switching weight of the reproduction's grid (``lambda_sw = c di_1``,
 :data:`pmsm_fcs.experiments.pareto.C_GRID` at ``ts = 30 us``), sphere decoding with the l2
@@ -115,12 +116,15 @@ def optimality(spec: Spec, ctrl: Any, states: dict[str, np.ndarray]) -> dict[str
 
 def cell(motor: Any, horizon: int, lambda_sw: float, budget: int,
          states: dict[str, np.ndarray], wins: dict[str, slice], passes: int = 20,
-         timed: bool = True, beam_width: Optional[int] = None) -> dict[str, Any]:  # fmt: skip
-    """One row of the table (module docstring); ``beam_width`` of the budgeted search
-    (default ``_core.DEFAULT_BEAM_WIDTH``; the exact search has none)."""
+         timed: bool = True, beam_width: Optional[int] = None,
+         relaxed_bound: bool = False) -> dict[str, Any]:  # fmt: skip
+    """One row of the table (module docstring); ``beam_width`` and ``relaxed_bound`` of the
+    budgeted search (default ``_core.DEFAULT_BEAM_WIDTH`` and off; the exact search has
+    neither)."""
     kw = dict(strategy="sphere", horizon=horizon, lambda_sw=lambda_sw, cost="l2")
     width = _core.DEFAULT_BEAM_WIDTH if beam_width is None else beam_width
-    ctrl = _core.Controller(motor, node_budget=budget, beam_width=width, **kw)
+    ctrl = _core.Controller(motor, node_budget=budget, beam_width=width,
+                            relaxed_bound=relaxed_bound, **kw)  # fmt: skip
     exact = _core.Controller(motor, node_budget=_core.MAX_NODE_BUDGET, beam_width=0, **kw)
     pairs = [p for sl in wins.values() for p in chain(ctrl, states, sl, exact)]
     evals = np.array([d.total_evaluations for d, _ in pairs], dtype=np.float64)
@@ -132,6 +136,7 @@ def cell(motor: Any, horizon: int, lambda_sw: float, budget: int,
         "lambda_sw": lambda_sw,
         "node_budget": budget,
         "beam_width": width,
+        "relaxed_bound": relaxed_bound,
         "decisions": len(pairs),
         "evaluations": _stats(evals),
         "budget_hit": float(hit.mean()),
@@ -202,9 +207,27 @@ def beams(states: dict[str, np.ndarray], settings=BEAMS, horizon: int = 10,
     return rows
 
 
+def relaxed(states: dict[str, np.ndarray], horizons=(8, 9, 10), length: int = 200,
+            passes: int = 20,
+            say: Callable[[str], None] = lambda s: None) -> list[dict[str, Any]]:  # fmt: skip
+    """Geyer and Quevedo's bound (``relaxed_bound=True``) at the default budget: the cell
+    at each horizon and each lambda of the grid, to set beside the same cells of
+    :func:`table` (measured in docs/sphere-decoding.md)."""
+    motor = _core.MotorParams.paper()
+    wins = windows(states, length)
+    rows = []
+    for h in horizons:
+        for lam in lambdas(motor):
+            say(f"sphere with the relaxed bound: N = {h}, lambda_sw = {lam:.3f}")
+            rows.append(cell(motor, h, lam, _core.DEFAULT_NODE_BUDGET, states, wins, passes,
+                             relaxed_bound=True))  # fmt: skip
+    return rows
+
+
 def _budget(r: dict[str, Any]) -> str:
     k = r.get("beam_width", 0)
-    return f"{r['node_budget']}" if not k else f"{r['node_budget']}, K = {k}"
+    text = f"{r['node_budget']}" if not k else f"{r['node_budget']}, K = {k}"
+    return text + (", relaxed" if r.get("relaxed_bound") else "")
 
 
 def format_rows(rows: list[dict[str, Any]]) -> str:
@@ -228,9 +251,10 @@ def format_rows(rows: list[dict[str, Any]]) -> str:
 
 
 def run(quick: bool = False, say: Callable[[str], None] = lambda s: None) -> dict[str, Any]:
-    """The document's ``sphere_table``: the table at the default budget for N = 1..10 and
-    the frontier of budgets at N = 10, on the bench's recorded states (``quick``: windows
-    of 60 periods, 3 timed passes; else 200 periods, 20 passes)."""
+    """The document's ``sphere_table``: the table at the default budget for N = 1..10, the
+    frontier of budgets and the beam at N = 10 and the relaxed bound at N = 8 to 10, on the
+    bench's recorded states (``quick``: windows of 60 periods, 3 timed passes; else 200
+    periods, 20 passes)."""
     from .states import record_states
 
     length, passes = (60, 3) if quick else (200, 20)
@@ -243,6 +267,7 @@ def run(quick: bool = False, say: Callable[[str], None] = lambda s: None) -> dic
         "rows": table(states, length=length, passes=passes, say=say),
         "frontier": frontier(states, length=length, passes=passes, say=say),
         "beam": beams(states, length=length, passes=passes, say=say),
+        "relaxed": relaxed(states, length=length, passes=passes, say=say),
     }
 
 
@@ -258,6 +283,12 @@ def format_section(doc: dict[str, Any]) -> str:
         + (
             "\n\nthe beam at N = 10 (budget, K = beam_width):\n" + format_rows(t["beam"])
             if "beam" in t
+            else ""
+        )
+        + (
+            "\n\nGeyer and Quevedo's bound (relaxed_bound), default budget:\n"
+            + format_rows(t["relaxed"])
+            if "relaxed" in t
             else ""
         )
     )

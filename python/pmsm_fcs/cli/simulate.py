@@ -113,6 +113,10 @@ def register(subparsers: Any) -> None:
                    help="nodes per level of the beam that gives sphere decoding its first "
                    f"radius, 0 to {_core.MAX_BEAM_WIDTH} (sphere only; default "
                    f"{_core.DEFAULT_BEAM_WIDTH}: none)")  # fmt: skip
+    g.add_argument("--relaxed-bound", action="store_true", default=None,
+                   help="sphere decoding with Geyer and Quevedo's bound as well (l2 with "
+                   "--lambda-sw > 0; fewer evaluations, not less time: "
+                   "docs/sphere-decoding.md; sphere only; default off)")  # fmt: skip
     g.add_argument("--ts", type=bounded(1e-6, 1e-3, "s"), default=30e-6,
                    help="sample time [s], 1e-6 to 1e-3 (default 30e-6)")  # fmt: skip
     g.add_argument("--mismatch", type=mismatch, action="append", default=[],
@@ -199,6 +203,10 @@ def _ignored(args: Any, speed_loop: str) -> list[str]:
         found.append(
             f"--beam-width is ignored by --strategy {args.strategy} (only sphere reads it)"
         )
+    if args.relaxed_bound is not None and args.strategy != "sphere":
+        found.append(
+            f"--relaxed-bound is ignored by --strategy {args.strategy} (only sphere reads it)"
+        )
     if args.im_cost is not None and args.strategy != "im":
         found.append(f"--im-cost is ignored by --strategy {args.strategy} (only im reads it)")
     if args.eso_gains is not None and speed_loop != "eso":
@@ -256,6 +264,7 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
         angle_offset=args.angle_offset,
         node_budget=args.node_budget if args.strategy == "sphere" else None,
         beam_width=args.beam_width if args.strategy == "sphere" else None,
+        relaxed_bound=args.relaxed_bound if args.strategy == "sphere" else None,
         speed_loop=speed_loop,
         eso=args.eso_gains,
         ts=args.ts,
@@ -271,7 +280,7 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
         options["alpha"] = args.alpha
     if args.strategy in _core.MODULATED_STRATEGIES:  # a modulated controller reads none of these
         for name in ("horizon", "im_cost", "lambda_sw", "cost", "angle_offset", "node_budget",
-                     "beam_width"):  # fmt: skip
+                     "beam_width", "relaxed_bound"):  # fmt: skip
             options.pop(name)
         options.update(modulator=args.modulator, current_bandwidth=args.current_bandwidth)
     elif args.modulator is not None or args.current_bandwidth is not None:

@@ -62,7 +62,8 @@ class ControllerSpec:
     ----------
     controller_motor : MotorParams
         The controller's (and the speed loop's) model of the motor.
-    ts, strategy, horizon, im_cost, lambda_sw, angle_offset, cost, node_budget, beam_width
+    ts, strategy, horizon, im_cost, lambda_sw, angle_offset, cost, node_budget, beam_width,
+    relaxed_bound
         As :class:`pmsm_fcs.Controller` takes them; ``ts`` is the control period [s].
     modulator, current_bandwidth, voltage_limit
         As :class:`pmsm_fcs.ModulatedController` takes them (modulated strategies).
@@ -78,6 +79,7 @@ class ControllerSpec:
     cost: Optional[str] = None
     node_budget: Optional[int] = None
     beam_width: Optional[int] = None
+    relaxed_bound: Optional[bool] = None
     modulator: Optional[str] = None
     current_bandwidth: Optional[float] = None
     voltage_limit: Optional[str] = None

@@ -170,6 +170,11 @@ impl Decision {
 ///     ``_core.DEFAULT_BEAM_WIDTH``; at most ``_core.MAX_BEAM_WIDTH`` = 64). Its work,
 ///     at most ``8 * beam_width * (horizon - 1)`` evaluations, counts in ``node_budget``;
 ///     it is skipped when that and the first dive do not fit. The others ignore it.
+/// relaxed_bound : bool
+///     Sphere decoding with Geyer and Quevedo's bound as well (the relaxed problem's
+///     cost-to-go, spec "Sphere decoding: bounds and certificate"), where it applies
+///     (``cost="l2"``, ``lambda_sw > 0``). Default False: it saves evaluations, not time
+///     (docs/sphere-decoding.md). The others ignore it.
 /// cost : {"l1", "l2"}
 ///     The error measure of the stage cost (spec §4): ``"l1"``, the paper's
 ///     ``|id* - id| + |iq* - iq|`` (default), or ``"l2"``, the squared error
@@ -194,6 +199,10 @@ pub fn one_of(names: &[&str]) -> String {
         Some((last, _)) => last.clone(),
         None => String::new(),
     }
+}
+
+fn relaxed_bound_arg(obj: &Bound<'_, PyAny>) -> PyResult<bool> {
+    args::flag(obj, "relaxed_bound")
 }
 
 fn strategy_names() -> Vec<&'static str> {
@@ -299,8 +308,8 @@ impl Controller {
 impl Controller {
     #[new]
     #[pyo3(
-        signature = (motor, ts=30e-6, strategy=Strategy::Im, horizon=None, lambda_sw=0.0, im_cost=ImCost::Terminal, angle_offset=0.0, cost=core_::Cost::L1, node_budget=None, beam_width=None),
-        text_signature = "(motor, ts=30e-6, strategy=\"im\", horizon=None, lambda_sw=0.0, im_cost=\"terminal\", angle_offset=0.0, cost=\"l1\", node_budget=None, beam_width=None)"
+        signature = (motor, ts=30e-6, strategy=Strategy::Im, horizon=None, lambda_sw=0.0, im_cost=ImCost::Terminal, angle_offset=0.0, cost=core_::Cost::L1, node_budget=None, beam_width=None, relaxed_bound=false),
+        text_signature = "(motor, ts=30e-6, strategy=\"im\", horizon=None, lambda_sw=0.0, im_cost=\"terminal\", angle_offset=0.0, cost=\"l1\", node_budget=None, beam_width=None, relaxed_bound=False)"
     )]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -314,6 +323,7 @@ impl Controller {
         #[pyo3(from_py_with = cost_arg)] cost: core_::Cost,
         node_budget: Option<&Bound<'_, PyAny>>,
         beam_width: Option<&Bound<'_, PyAny>>,
+        #[pyo3(from_py_with = relaxed_bound_arg)] relaxed_bound: bool,
     ) -> PyResult<Self> {
         let motor = MotorParams::from_any(motor)?;
         let horizon = match horizon {
@@ -359,6 +369,7 @@ impl Controller {
             angle_offset,
             node_budget,
             beam_width,
+            relaxed_bound,
         };
         let inner = core_::Controller::new(motor, config).map_err(to_py)?;
         Ok(Self { inner })
@@ -510,6 +521,11 @@ impl Controller {
     fn beam_width(&self) -> u32 {
         self.inner.config().beam_width
     }
+    /// Whether sphere decoding also uses Geyer and Quevedo's bound (where it applies).
+    #[getter]
+    fn relaxed_bound(&self) -> bool {
+        self.inner.config().relaxed_bound
+    }
     #[getter]
     fn angle_offset(&self) -> f64 {
         self.inner.config().angle_offset
@@ -545,6 +561,9 @@ impl Controller {
         }
         if c.angle_offset != 0.0 {
             s.push_str(&format!(", angle_offset={:?}", c.angle_offset));
+        }
+        if c.relaxed_bound {
+            s.push_str(", relaxed_bound=True");
         }
         s.push(')');
         s
