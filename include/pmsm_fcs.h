@@ -66,8 +66,9 @@
 
 // Version of this ABI; it changes whenever a struct's layout or a signature changes
 // (2: sphere decoding, the cost option L1/L2, `node_budget`, the decision's sequence;
-// 3: the decision's `lower_bound` and `gap`; 4: the config's `beam_width`).
-#define PMSM_FCS_ABI_VERSION 4
+// 3: the decision's `lower_bound` and `gap`; 4: the config's `beam_width`; 5: the config's
+// `relaxed_bound`).
+#define PMSM_FCS_ABI_VERSION 5
 
 // Capacity of `PmsmFcsError.message`, its terminating NUL included.
 #define PMSM_FCS_MESSAGE_CAPACITY 192
@@ -172,6 +173,12 @@ typedef struct PmsmFcsConfig {
   // evaluations count in `node_budget` (spec, "Sphere decoding: beam"). The other
   // strategies ignore it: any value is accepted for them and changes nothing.
   uint32_t beam_width;
+  // Sphere decoding with Geyer and Quevedo's bound as well (the relaxed problem's
+  // cost-to-go; spec, "Sphere decoding: bounds and certificate"): 0 (the default: off)
+  // or 1 (on); it applies with `PMSM_FCS_COST_L2` and `lambda_sw > 0` and saves
+  // evaluations, not time (docs/sphere-decoding.md). The other strategies ignore it: any
+  // value is accepted for them and changes nothing.
+  uint32_t relaxed_bound;
   // Control period [s] (default 30e-6).
   double ts;
   // Weight of the switching effort per leg transition, >= 0 (default 0, spec §4).
@@ -356,8 +363,8 @@ PmsmFcsStatus pmsm_fcs_motor_paper(struct PmsmFcsMotorParams *motor);
 
 // Fills `config` with the defaults (the Python `Controller`'s): IM, the strategy's default
 // horizon, `ts = 30 us`, `lambda_sw = 0`, terminal IM cost, the L1 cost (the paper's),
-// `angle_offset = 0`, the default node budget (0), no beam (0), and
-// `size = sizeof(PmsmFcsConfig)`.
+// `angle_offset = 0`, the default node budget (0), no beam (0), no relaxed bound (0),
+// and `size = sizeof(PmsmFcsConfig)`.
 //
 // # Safety
 // `config` is NULL or points to writable memory for a `PmsmFcsConfig`.

@@ -92,6 +92,15 @@ def configs() -> list[tuple[str, pf.MotorParams, dict]]:
           "node_budget": 2500, "beam_width": 24, "warm": "chain"}),
         ("sphere-6-beam-64-budget-min", PAPER, {"strategy": "sphere", "horizon": 6,
                                                 "beam_width": 64, "node_budget": 54}),
+        # Geyer and Quevedo's bound, with a budget it meets and alone, and with the beam.
+        ("sphere-10-l2-sw-relaxed-budget-1500-warm", PAPER,
+         {"strategy": "sphere", "horizon": 10, "cost": "l2", "lambda_sw": 0.366,
+          "node_budget": 1500, "relaxed_bound": True, "warm": "chain"}),
+        ("sphere-6-l2-sw-relaxed", PAPER, {"strategy": "sphere", "horizon": 6, "cost": "l2",
+                                           "lambda_sw": 0.146, "relaxed_bound": True}),
+        ("sphere-8-l2-sw-relaxed-beam-8-warm", PAPER,
+         {"strategy": "sphere", "horizon": 8, "cost": "l2", "lambda_sw": 0.585,
+          "relaxed_bound": True, "beam_width": 8, "warm": "chain"}),
         ("sphere-8-l2-beam-3-given", PAPER, {"strategy": "sphere", "horizon": 8, "cost": "l2",
                                              "beam_width": 3, "warm": "given"}),
         ("sphere-3-l2-budget-large", PAPER, {"strategy": "sphere", "horizon": 3, "cost": "l2",
@@ -184,19 +193,21 @@ def decisions(ctrl: pf.Controller, states: list[tuple], warm: str) -> list:
 def write_vectors(path: Path) -> tuple[int, int]:
     """The vectors file the C test reads; returns (configurations, decisions)."""
     states = state_set()
-    lines = ["pmsm-fcs-capi-vectors 3", f"states {len(states)}"]
+    lines = ["pmsm-fcs-capi-vectors 4", f"states {len(states)}"]
     for s in states:
         lines.append("s " + " ".join(_hex(v) for v in s[:6]) + f" {s[6]}")
     cases = configs()
     for name, motor, opts in cases:
         kwargs = {"ts": 30e-6, "lambda_sw": 0.0, "im_cost": "terminal", "angle_offset": 0.0,
-                  "cost": "l1", "node_budget": None, "beam_width": None}  # fmt: skip
+                  "cost": "l1", "node_budget": None, "beam_width": None,
+                  "relaxed_bound": False}  # fmt: skip
         kwargs.update(opts)
         warm = kwargs.pop("warm", "cold")
         ctrl = pf.Controller(motor, **kwargs)
         horizon = 0 if kwargs["horizon"] is None else kwargs["horizon"]
         node_budget = 0 if kwargs["node_budget"] is None else kwargs["node_budget"]
         beam_width = 0 if kwargs["beam_width"] is None else kwargs["beam_width"]
+        relaxed_bound = int(kwargs["relaxed_bound"])
         m = [motor.rs, motor.ld, motor.lq, motor.psi_f]
         rest = [motor.j, motor.b, motor.vdc, motor.i_max]
         lines.append(
@@ -206,7 +217,8 @@ def write_vectors(path: Path) -> tuple[int, int]:
             + " ".join(_hex(v) for v in rest)
             + f" {bench_capi.STRATEGY_CODES[kwargs['strategy']]} {horizon}"
             f" {bench_capi.IM_COST_CODES[kwargs['im_cost']]}"
-            f" {bench_capi.COST_CODES[kwargs['cost']]} {node_budget} {beam_width} "
+            f" {bench_capi.COST_CODES[kwargs['cost']]} {node_budget} {beam_width}"
+            f" {relaxed_bound} "
             + " ".join(_hex(kwargs[k]) for k in ("ts", "lambda_sw", "angle_offset"))
             + f" {WARM_MODES[warm]}"
         )
@@ -401,7 +413,7 @@ def test_the_shared_library_decides_through_ctypes():
     class Config(ctypes.Structure):
         _fields_ = [(n, ctypes.c_uint32) for n in
                     ("size", "strategy", "horizon", "im_cost", "cost", "node_budget",
-                     "beam_width")] + [
+                     "beam_width", "relaxed_bound")] + [
                     (n, ctypes.c_double) for n in ("ts", "lambda_sw", "angle_offset")]  # fmt: skip
 
     class Measurement(ctypes.Structure):

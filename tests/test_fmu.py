@@ -43,6 +43,14 @@ CONFIGS = {
     "sphere-10-beam": dict(
         strategy="sphere", horizon=10, cost="l2", lambda_sw=0.146, node_budget=2500, beam_width=24
     ),
+    "sphere-10-relaxed": dict(
+        strategy="sphere",
+        horizon=10,
+        cost="l2",
+        lambda_sw=0.146,
+        node_budget=1500,
+        relaxed_bound=True,
+    ),
 }
 
 
@@ -156,8 +164,32 @@ def test_closed_loop_matches_controller_bit_for_bit(fmus, name):
     assert len(states) >= 4, states  # the loop really switched
     assert any(f[0] for _, f in seen)  # 13 A at period 380: every candidate past the limit
     assert any(f[1] for _, f in seen)  # the bad measurement gave a fault decision
-    if name == "sphere-8-budget":
+    if name in ("sphere-8-budget", "sphere-10-relaxed"):
         assert any(f[2] for _, f in seen)
+
+
+@pytest.mark.slow
+def test_the_relaxed_bound_reaches_the_controller_and_can_be_set(fmus):
+    """controller.relaxed_bound is a Boolean parameter: its start value is the export's, and
+    the FMU's decisions are those of the controller with the bound, not of the one without
+    (the budget is hit, so the two searches stop at different places)."""
+    start = {v.name: v.start for v in read_model_description(str(fmus["sphere-6"])).modelVariables}
+    assert start["controller.relaxed_bound"] == "false"
+    relaxed = fmus["sphere-10-relaxed"]
+    assert read_model_description(str(relaxed)).modelVariables[-1].start == "true"
+    opts = CONFIGS["sphere-10-relaxed"]
+    with pytest.raises(AssertionError):
+        closed_loop(relaxed, {**opts, "relaxed_bound": False}, 420)
+    s = Slave(fmus["sphere-6"])
+    s.instantiate()
+    vr = s.vr["controller.relaxed_bound"]
+    assert s.fmu.getBoolean([vr]) == [False]
+    s.fmu.setBoolean([vr], [True])
+    s.fmu.exitInitializationMode()
+    assert s.fmu.getBoolean([vr]) == [True]
+    assert "cannot be set in step mode" in _error(s, s.fmu.setBoolean, [vr], [False])
+    s.fmu.reset()
+    assert "limited is an output" in _error(s, s.fmu.setBoolean, [s.vr["limited"]], [True])
 
 
 @pytest.mark.slow
@@ -267,13 +299,14 @@ def test_cli_export(tmp_path, capsys):
     out = tmp_path / "servo.fmu"
     motor = str(ROOT / "examples" / "motors" / "servo_2p2nm.toml")
     rc = main(["export-fmu", str(out), "--strategy", "bnb", "--horizon", "3", "--ts", "50e-6",
-               "--motor", motor, "--state0", "7"])  # fmt: skip
+               "--motor", motor, "--state0", "7", "--relaxed-bound"])  # fmt: skip
     assert rc == 0 and out.is_file(), capsys.readouterr().err
     md = read_model_description(str(out))
     start = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
     servo = pf.MotorParams.from_file(motor)
     assert float(start["motor.psi_f"]) == servo.psi_f and float(start["controller.ts"]) == 50e-6
     assert start["controller.strategy"] == "3" and start["state0"] == "7"
+    assert start["controller.relaxed_bound"] == "true"
     assert main(["export-fmu", str(tmp_path / "bad.fmu"), "--strategy", "im",
                  "--horizon", "9"]) == 2  # fmt: skip
     assert "horizon = 9 is not allowed" in capsys.readouterr().err

@@ -90,7 +90,7 @@ static void test_errors(void) {
     CHECK(pmsm_fcs_config_default(&config) == PMSM_FCS_OK, "default config");
     CHECK(config.size == sizeof(PmsmFcsConfig) && config.strategy == PMSM_FCS_STRATEGY_IM &&
               config.horizon == 0 && config.ts == 30e-6 && config.cost == PMSM_FCS_COST_L1 &&
-              config.node_budget == 0 && config.beam_width == 0 &&
+              config.node_budget == 0 && config.beam_width == 0 && config.relaxed_bound == 0 &&
               config.im_cost == PMSM_FCS_IM_COST_TERMINAL,
           "defaults");
 
@@ -210,9 +210,20 @@ static void test_errors(void) {
         bad.beam_width = PMSM_FCS_MAX_BEAM_WIDTH;
         CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_OK, "%s",
               err.message);
-        bad.strategy = PMSM_FCS_STRATEGY_IM; /* the others ignore it, as the header says */
+        /* Geyer and Quevedo's bound: 0 (off) or 1 (on); the error names it. */
+        bad.relaxed_bound = 2;
+        CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_ERR_PARAMETER,
+              "relaxed");
+        CHECK(strcmp(err.message, "relaxed_bound = 2 is not allowed: expected 0 (off) or 1 (on)") ==
+                  0,
+              "%s", err.message);
+        bad.relaxed_bound = 1;
+        CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_OK, "%s",
+              err.message);
+        bad.strategy = PMSM_FCS_STRATEGY_IM; /* the others ignore them, as the header says */
         bad.horizon = 2;
         bad.beam_width = 1000;
+        bad.relaxed_bound = 7;
         CHECK(pmsm_fcs_controller_init(&ctrl, &motor, &bad, &err) == PMSM_FCS_OK, "%s",
               err.message);
         bad = config;
@@ -620,7 +631,7 @@ static int test_vectors(const char *path) {
         printf("ERROR: cannot open %s\n", path);
         return 2;
     }
-    if (!fgets(line, sizeof line, f) || strncmp(line, "pmsm-fcs-capi-vectors 3\n", 24) != 0) {
+    if (!fgets(line, sizeof line, f) || strncmp(line, "pmsm-fcs-capi-vectors 4\n", 24) != 0) {
         printf("ERROR: %s is not a vectors file (version 3)\n", path);
         fclose(f);
         return 2;
@@ -666,12 +677,14 @@ static int test_vectors(const char *path) {
             p = line + 7 + used;
             pmsm_fcs_config_default(&config);
             /* motor: rs ld lq psi_f p j b vdc i_max; config: strategy horizon im_cost cost
-             * node_budget beam_width ts lambda_sw angle_offset; then the warm-start mode */
+             * node_budget beam_width relaxed_bound ts lambda_sw angle_offset; then the
+             * warm-start mode */
             if (!read_doubles(&p, mp, 4) || !read_uint(&p, &motor.p) ||
                 !read_doubles(&p, mp + 4, 4) || !read_uint(&p, &config.strategy) ||
                 !read_uint(&p, &config.horizon) || !read_uint(&p, &config.im_cost) ||
                 !read_uint(&p, &config.cost) || !read_uint(&p, &config.node_budget) ||
-                !read_uint(&p, &config.beam_width) || !read_doubles(&p, cf, 3) || !read_uint(&p, &warm) || warm > WARM_GIVEN) {
+                !read_uint(&p, &config.beam_width) || !read_uint(&p, &config.relaxed_bound) ||
+                !read_doubles(&p, cf, 3) || !read_uint(&p, &warm) || warm > WARM_GIVEN) {
                 VECTOR_ERROR("config %s unreadable", name);
             }
             motor.rs = mp[0];

@@ -44,6 +44,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--beam-width", type=bounded_int(0, 64), default=None,
                    help="sphere decoding's beam: nodes per level of its first radius, 0 to 64 "
                    "(default 0: none)")  # fmt: skip
+    p.add_argument("--relaxed-bound", action="store_true",
+                   help="sphere decoding also prunes with Geyer and Quevedo's relaxed "
+                   "cost-to-go (fewer evaluations, not less time; default off)")  # fmt: skip
     p.add_argument("--ts", type=bounded(1e-6, 1e-3, "s"), default=30e-6,
                    help="control period = the FMU's step size [s] (default 30e-6)")  # fmt: skip
     p.add_argument("--state0", type=bounded_int(0, 7), default=0,
@@ -60,7 +63,8 @@ def run(args: argparse.Namespace) -> int:
         path = export_fmu(args.out, motor, ts=args.ts, strategy=args.strategy,
                           horizon=args.horizon, cost=args.cost, lambda_sw=args.lambda_sw,
                           node_budget=args.node_budget, state0=args.state0,
-                          beam_width=args.beam_width)  # fmt: skip
+                          beam_width=args.beam_width,
+                          relaxed_bound=args.relaxed_bound)  # fmt: skip
     except (ParameterError, ValueError) as exc:
         print(f"pmsm-fcs export-fmu: error: {exc}", file=sys.stderr)
         return 2

@@ -78,6 +78,7 @@ def _parameters(table: Any, ctrl: Any, state0: int) -> dict[str, float]:
         "controller.lambda_sw": ctrl.lambda_sw,
         "controller.node_budget": ctrl.node_budget,
         "controller.beam_width": ctrl.beam_width,
+        "controller.relaxed_bound": int(ctrl.relaxed_bound),
         "controller.ts": ctrl.ts,
         "controller.angle_offset": ctrl.angle_offset,
         "state0": state0,
@@ -101,6 +102,7 @@ def export_fmu(
     angle_offset: float = 0.0,
     state0: int = 0,
     beam_width: Optional[int] = None,
+    relaxed_bound: bool = False,
 ) -> Path:
     """Write the FMU of ``pmsm_fcs.Controller(motor, ts, strategy, ...)`` to ``path``.
 
@@ -110,7 +112,8 @@ def export_fmu(
         The ``.fmu`` file to write (whole or not at all).
     motor
         :class:`pmsm_fcs.MotorParams` (default: the paper's, ``MotorParams.paper()``).
-    ts, strategy, horizon, cost, lambda_sw, node_budget, im_cost, angle_offset, beam_width
+    ts, strategy, horizon, cost, lambda_sw, node_budget, im_cost, angle_offset, beam_width,
+    relaxed_bound
         As :class:`pmsm_fcs.Controller` takes them (checked by it); they become the start
         values of the FMU's parameters ``controller.*``, the motor's ``motor.*``.
     state0
@@ -130,7 +133,8 @@ def export_fmu(
     ctrl = Controller(motor if motor is not None else MotorParams.paper(), ts=ts,
                       strategy=strategy, horizon=horizon, lambda_sw=lambda_sw,
                       im_cost=im_cost, angle_offset=angle_offset, cost=cost,
-                      node_budget=node_budget, beam_width=beam_width)  # fmt: skip
+                      node_budget=node_budget, beam_width=beam_width,
+                      relaxed_bound=relaxed_bound)  # fmt: skip
     binary = binary_path()
     table = read_table(binary)
     values = _parameters(table, ctrl, state0)

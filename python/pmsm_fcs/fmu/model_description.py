@@ -103,6 +103,8 @@ def read_table(binary: Path) -> Table:
 
 
 def _start(value: float, type_: str) -> str:
+    if type_ == "Boolean":
+        return "true" if value else "false"
     return repr(float(value)) if type_ == "Real" else str(int(value))
 
 

@@ -71,8 +71,9 @@ pub const PMSM_FCS_DEFAULT_NODE_BUDGET: u32 = 4000;
 pub const PMSM_FCS_MAX_BEAM_WIDTH: u32 = 64;
 /// Version of this ABI; it changes whenever a struct's layout or a signature changes
 /// (2: sphere decoding, the cost option L1/L2, `node_budget`, the decision's sequence;
-/// 3: the decision's `lower_bound` and `gap`; 4: the config's `beam_width`).
-pub const PMSM_FCS_ABI_VERSION: u32 = 4;
+/// 3: the decision's `lower_bound` and `gap`; 4: the config's `beam_width`; 5: the config's
+/// `relaxed_bound`).
+pub const PMSM_FCS_ABI_VERSION: u32 = 5;
 /// Capacity of `PmsmFcsError.message`, its terminating NUL included.
 pub const PMSM_FCS_MESSAGE_CAPACITY: usize = 192;
 

@@ -84,6 +84,12 @@ pub(crate) fn read_config(c: &PmsmFcsConfig) -> Result<ControllerConfig, Failure
             ),
         ));
     }
+    if strategy == Strategy::Sphere && c.relaxed_bound > 1 {
+        return Err((
+            PMSM_FCS_ERR_PARAMETER,
+            Message::Unsigned("relaxed_bound", c.relaxed_bound, "0 (off) or 1 (on)"),
+        ));
+    }
     Ok(ControllerConfig {
         ts: c.ts,
         strategy,
@@ -99,6 +105,7 @@ pub(crate) fn read_config(c: &PmsmFcsConfig) -> Result<ControllerConfig, Failure
         } else {
             core_::DEFAULT_BEAM_WIDTH
         },
+        relaxed_bound: strategy == Strategy::Sphere && c.relaxed_bound == 1,
     })
 }
 
@@ -132,8 +139,8 @@ pub unsafe extern "C" fn pmsm_fcs_motor_paper(motor: *mut PmsmFcsMotorParams) ->
 
 /// Fills `config` with the defaults (the Python `Controller`'s): IM, the strategy's default
 /// horizon, `ts = 30 us`, `lambda_sw = 0`, terminal IM cost, the L1 cost (the paper's),
-/// `angle_offset = 0`, the default node budget (0), no beam (0), and
-/// `size = sizeof(PmsmFcsConfig)`.
+/// `angle_offset = 0`, the default node budget (0), no beam (0), no relaxed bound (0),
+/// and `size = sizeof(PmsmFcsConfig)`.
 ///
 /// # Safety
 /// `config` is NULL or points to writable memory for a `PmsmFcsConfig`.
@@ -151,6 +158,7 @@ pub unsafe extern "C" fn pmsm_fcs_config_default(config: *mut PmsmFcsConfig) -> 
             cost: PMSM_FCS_COST_L1,
             node_budget: 0,
             beam_width: core_::DEFAULT_BEAM_WIDTH,
+            relaxed_bound: 0,
             ts: 30e-6,
             lambda_sw: 0.0,
             angle_offset: 0.0,

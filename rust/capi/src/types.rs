@@ -55,6 +55,12 @@ pub struct PmsmFcsConfig {
     /// evaluations count in `node_budget` (spec, "Sphere decoding: beam"). The other
     /// strategies ignore it: any value is accepted for them and changes nothing.
     pub beam_width: u32,
+    /// Sphere decoding with Geyer and Quevedo's bound as well (the relaxed problem's
+    /// cost-to-go; spec, "Sphere decoding: bounds and certificate"): 0 (the default: off)
+    /// or 1 (on); it applies with `PMSM_FCS_COST_L2` and `lambda_sw > 0` and saves
+    /// evaluations, not time (docs/sphere-decoding.md). The other strategies ignore it: any
+    /// value is accepted for them and changes nothing.
+    pub relaxed_bound: u32,
     /// Control period [s] (default 30e-6).
     pub ts: f64,
     /// Weight of the switching effort per leg transition, >= 0 (default 0, spec §4).

@@ -167,8 +167,10 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr,
                           const fmi2Boolean value[]) {
     CHECK_ARRAYS("fmi2SetBoolean")
-    for (size_t i = 0; i < nvr; i++)
+    for (size_t i = 0; i < nvr; i++) {
         if (check_access(in, "fmi2SetBoolean", vr[i], FMU_BOOLEAN, 1)) return fmi2Error;
+        in->v[vr[i]] = value[i] ? 1.0 : 0.0;
+    }
     return fmi2OK;
 }
 
@@ -200,6 +202,7 @@ fmi2Status fmu_build_controller(Instance *in) {
     cfg.im_cost = (uint32_t)v[VR_IM_COST];
     cfg.node_budget = (uint32_t)v[VR_NODE_BUDGET];
     cfg.beam_width = (uint32_t)v[VR_BEAM_WIDTH];
+    cfg.relaxed_bound = v[VR_RELAXED_BOUND] != 0.0;
     cfg.ts = v[VR_TS];
     cfg.lambda_sw = v[VR_LAMBDA_SW];
     cfg.angle_offset = v[VR_ANGLE_OFFSET];

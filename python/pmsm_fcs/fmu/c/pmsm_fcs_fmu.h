@@ -33,7 +33,8 @@ enum {
     VR_RS, VR_LD, VR_LQ, VR_PSI_F, VR_P, VR_J, VR_B, VR_VDC, VR_I_MAX,
     VR_STRATEGY, VR_HORIZON, VR_COST_KIND, VR_IM_COST, VR_LAMBDA_SW, VR_NODE_BUDGET,
     VR_TS, VR_ANGLE_OFFSET, VR_STATE0,
-    VR_BEAM_WIDTH, /* added last: the earlier value references keep their numbers */
+    VR_BEAM_WIDTH, VR_RELAXED_BOUND, /* added last: the earlier value references keep
+                                        their numbers */
     FMU_N_VARIABLES
 };
 

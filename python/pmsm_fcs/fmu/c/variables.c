@@ -68,6 +68,9 @@ static const PmsmFcsFmuVariable VARIABLES[FMU_N_VARIABLES] = {
     [VR_STATE0] = PAR("state0", FMU_INTEGER, NULL, "the state applied before the first step"),
     [VR_BEAM_WIDTH] = PAR("controller.beam_width", FMU_INTEGER, NULL,
                           "sphere decoding's beam: nodes per level of its first radius (0: none)"),
+    [VR_RELAXED_BOUND] = PAR("controller.relaxed_bound", FMU_BOOLEAN, NULL,
+                             "sphere decoding adds Geyer and Quevedo's relaxed cost-to-go "
+                             "(spec §5, off by default)"),
 };
 
 const PmsmFcsFmuVariable *pmsm_fcs_fmu_variable(uint32_t vr) {
