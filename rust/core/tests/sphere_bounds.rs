@@ -4,52 +4,11 @@
 //! sum itself (or both are the saturated `f64::MAX`), which is what the search's pruning
 //! test needs to keep full enumeration's decision, ties included.
 
-use pmsm_fcs_core::search::{Tail, Tree};
-use pmsm_fcs_core::switching::N_STATES;
+use pmsm_fcs_core::search::Tail;
 use pmsm_fcs_core::{Controller, ControllerConfig, Cost, MotorParams, Strategy};
 
 mod common;
-use common::{Rng, TreeParts};
-
-use nalgebra::Vector2;
-
-/// The least completion of the node (current `i`, `state`, sum `acc`) at step `level`,
-/// checking the bound of every node below it on the way; counts the nodes with a bound
-/// above the partial sum.
-fn least_completion<const H: usize>(
-    tree: &Tree<'_, H>,
-    tail: &Tail,
-    (i, state, acc): (Vector2<f64>, usize, f64),
-    level: usize,
-    tight: &mut u64,
-) -> f64 {
-    if level == H {
-        return acc;
-    }
-    let mut counts = pmsm_fcs_core::search::Counts::default();
-    let c = tree.expand(i, state, level + 1, &mut counts);
-    let mut least = f64::INFINITY;
-    for j in 0..N_STATES {
-        let sum = tree.cost.add(acc, c.g[j]);
-        if sum == f64::INFINITY {
-            continue;
-        }
-        let node = (Vector2::new(c.i_d[j], c.i_q[j]), j, sum);
-        let v = least_completion(tree, tail, node, level + 1, tight);
-        least = least.min(v);
-    }
-    let b = tail.node(acc, level, state);
-    assert!(b >= acc, "a bound below the partial sum");
-    if b != acc {
-        *tight += 1;
-        assert!(
-            b < least || (b == f64::MAX && least == f64::MAX),
-            "level {level} of {H}: bound {b} against the least completion {least}"
-        );
-    }
-    least
-}
-
+use common::{each_node_with_its_least_completion, Node, Rng, TreeParts};
 fn check<const H: usize>(rng: &mut Rng, cases: usize) -> u64 {
     let mut tight = 0;
     for case in 0..cases {
@@ -73,14 +32,18 @@ fn check<const H: usize>(rng: &mut Rng, cases: usize) -> u64 {
         let parts = TreeParts::<H>::new(&c, &m);
         let tree = parts.tree();
         let tail = Tail::of(&tree);
-        let mut counts = pmsm_fcs_core::search::Counts::default();
-        let level1 = tree.expand(parts.i1, m.applied as usize, 1, &mut counts);
-        for j in 0..N_STATES {
-            if level1.g[j] != f64::INFINITY {
-                let node = (Vector2::new(level1.i_d[j], level1.i_q[j]), j, level1.g[j]);
-                least_completion(&tree, &tail, node, 1, &mut tight);
+        let mut check = |(_, state, acc): Node, level: usize, least: f64| {
+            let b = tail.node(acc, level, state);
+            assert!(b >= acc, "a bound below the partial sum");
+            if b != acc {
+                tight += 1;
+                assert!(
+                    b < least || (b == f64::MAX && least == f64::MAX),
+                    "level {level} of {H}: bound {b} against the least completion {least}"
+                );
             }
-        }
+        };
+        each_node_with_its_least_completion(&tree, parts.i1, m.applied as usize, &mut check);
     }
     tight
 }

@@ -10,7 +10,7 @@ use pmsm_fcs_core::switching::{transitions, N_STATES, STATES};
 use pmsm_fcs_core::{Controller, ControllerConfig, Cost, Measurement, MotorParams, Strategy};
 
 mod common;
-use common::{Rng, TreeParts};
+use common::{each_node_with_its_least_completion, Node, Rng, TreeParts};
 
 fn controller(motor: MotorParams, horizon: usize, lambda_sw: f64, ts: f64) -> Controller {
     let config = ControllerConfig {
@@ -186,42 +186,6 @@ fn the_relaxed_bound_applies_only_to_l2_with_switching() {
     assert!(Relaxed::of(&TreeParts::<6>::new(&l1, &m).tree()).is_none());
 }
 
-/// The least completion of the node (current `i`, `state`, sum `acc`) at step `level`,
-/// checking the combined bound of every node below it.
-fn least_completion<const H: usize>(
-    tree: &Tree<'_, H>,
-    bounds: (&Tail, &Relaxed<H>),
-    (i, state, acc): (Vector2<f64>, usize, f64),
-    level: usize,
-    tight: &mut u64,
-) -> f64 {
-    if level == H {
-        return acc;
-    }
-    let mut counts = Counts::default();
-    let c = tree.expand(i, state, level + 1, &mut counts);
-    let mut least = f64::INFINITY;
-    for j in 0..N_STATES {
-        let sum = tree.cost.add(acc, c.g[j]);
-        if sum == f64::INFINITY {
-            continue;
-        }
-        let node = (Vector2::new(c.i_d[j], c.i_q[j]), j, sum);
-        least = least.min(least_completion(tree, bounds, node, level + 1, tight));
-    }
-    let beta = bounds.0.node(acc, level, state);
-    let b = bounds.1.node(beta, acc, i, level, state);
-    assert!(b >= beta);
-    if b != beta {
-        *tight += 1;
-        assert!(
-            b < least,
-            "level {level} of {H}: bound {b} against the least completion {least}"
-        );
-    }
-    least
-}
-
 fn check_admissible<const H: usize>(rng: &mut Rng, cases: usize) -> u64 {
     let mut tight = 0;
     for case in 0..cases {
@@ -239,14 +203,19 @@ fn check_admissible<const H: usize>(rng: &mut Rng, cases: usize) -> u64 {
         let Some(relaxed) = Relaxed::of(&tree) else {
             continue;
         };
-        let mut counts = Counts::default();
-        let level1 = tree.expand(parts.i1, m.applied as usize, 1, &mut counts);
-        for j in 0..N_STATES {
-            if level1.g[j] != f64::INFINITY {
-                let node = (Vector2::new(level1.i_d[j], level1.i_q[j]), j, level1.g[j]);
-                least_completion(&tree, (&tail, &relaxed), node, 1, &mut tight);
+        let mut check = |(i, state, acc): Node, level: usize, least: f64| {
+            let beta = tail.node(acc, level, state);
+            let b = relaxed.node(beta, acc, i, level, state);
+            assert!(b >= beta);
+            if b != beta {
+                tight += 1;
+                assert!(
+                    b < least,
+                    "level {level} of {H}: bound {b} against the least completion {least}"
+                );
             }
-        }
+        };
+        each_node_with_its_least_completion(&tree, parts.i1, m.applied as usize, &mut check);
     }
     tight
 }

@@ -53,7 +53,7 @@ use nalgebra::Vector2;
 use pmsm_fcs_core::cost::{free_limit, may_overflow, CostTerms};
 use pmsm_fcs_core::math::sin_cos;
 use pmsm_fcs_core::model::{PredictionModel, SpeedTerms, StepInputs};
-use pmsm_fcs_core::search::Tree;
+use pmsm_fcs_core::search::{Counts, Tree};
 use pmsm_fcs_core::switching::{N_STATES, TRANSITIONS};
 use pmsm_fcs_core::{Controller, Measurement, MotorParams};
 
@@ -111,4 +111,52 @@ impl<const H: usize> TreeParts<H> {
             switching: (!self.lambda_zero).then_some(&self.switching),
         }
     }
+}
+
+/// A node of the prediction tree: the current after its step, its state, the partial sum of
+/// the stage costs up to it.
+pub type Node = (Vector2<f64>, usize, f64);
+
+/// Full enumeration of `tree` from `i1` with `applied` in force: calls `check(node, level,
+/// least)` at every feasible node above the leaves (levels 1 to `H - 1`) with the least
+/// rounded sum of its completions (`+inf` when every completion breaks the limit), so that a
+/// test can hold a node's bound to what is below it.
+pub fn each_node_with_its_least_completion<const H: usize>(
+    tree: &Tree<'_, H>,
+    i1: Vector2<f64>,
+    applied: usize,
+    check: &mut impl FnMut(Node, usize, f64),
+) {
+    let mut counts = Counts::default();
+    let level1 = tree.expand(i1, applied, 1, &mut counts);
+    for j in 0..N_STATES {
+        if level1.g[j] != f64::INFINITY {
+            let node = (Vector2::new(level1.i_d[j], level1.i_q[j]), j, level1.g[j]);
+            least_completion(tree, node, 1, check);
+        }
+    }
+}
+
+fn least_completion<const H: usize>(
+    tree: &Tree<'_, H>,
+    node: Node,
+    level: usize,
+    check: &mut impl FnMut(Node, usize, f64),
+) -> f64 {
+    let (i, state, acc) = node;
+    if level == H {
+        return acc;
+    }
+    let mut counts = Counts::default();
+    let c = tree.expand(i, state, level + 1, &mut counts);
+    let mut least = f64::INFINITY;
+    for j in 0..N_STATES {
+        let sum = tree.cost.add(acc, c.g[j]);
+        if sum != f64::INFINITY {
+            let child = (Vector2::new(c.i_d[j], c.i_q[j]), j, sum);
+            least = least.min(least_completion(tree, child, level + 1, check));
+        }
+    }
+    check(node, level, least);
+    least
 }
