@@ -112,10 +112,12 @@ def export_fmu(
         The ``.fmu`` file to write (whole or not at all).
     motor
         :class:`pmsm_fcs.MotorParams` (default: the paper's, ``MotorParams.paper()``).
-    ts, strategy, horizon, cost, lambda_sw, node_budget, im_cost, angle_offset, beam_width,
-    relaxed_bound
+    ts, strategy, horizon, cost, lambda_sw, node_budget, im_cost, angle_offset, beam_width
         As :class:`pmsm_fcs.Controller` takes them (checked by it); they become the start
         values of the FMU's parameters ``controller.*``, the motor's ``motor.*``.
+    relaxed_bound
+        As :class:`pmsm_fcs.Controller` takes it (a bool); the start value of the FMU's
+        Boolean parameter ``controller.relaxed_bound``.
     state0
         The switching state (0-7) applied before the first step: the FMU's ``state``
         output until the first ``doStep``, and ``u(0)`` of its first decision.
