@@ -191,24 +191,20 @@ def _motor(args: Any) -> Any:
         raise ParameterError(f"--motor: {exc}") from None
 
 
+#: The controller options that one strategy alone reads, and that strategy.
+_READ_BY = {"node_budget": "sphere", "beam_width": "sphere", "relaxed_bound": "sphere",
+            "im_cost": "im"}  # fmt: skip
+
+
 def _ignored(args: Any, speed_loop: str) -> list[str]:
     """The options given that the chosen strategy or loop does not read (warned, not
     refused: the run is the same without them)."""
-    found = []
-    if args.node_budget is not None and args.strategy != "sphere":
-        found.append(
-            f"--node-budget is ignored by --strategy {args.strategy} (only sphere reads it)"
-        )
-    if args.beam_width is not None and args.strategy != "sphere":
-        found.append(
-            f"--beam-width is ignored by --strategy {args.strategy} (only sphere reads it)"
-        )
-    if args.relaxed_bound is not None and args.strategy != "sphere":
-        found.append(
-            f"--relaxed-bound is ignored by --strategy {args.strategy} (only sphere reads it)"
-        )
-    if args.im_cost is not None and args.strategy != "im":
-        found.append(f"--im-cost is ignored by --strategy {args.strategy} (only im reads it)")
+    found = [
+        f"--{name.replace('_', '-')} is ignored by --strategy {args.strategy} (only {reader} "
+        "reads it)"
+        for name, reader in _READ_BY.items()
+        if getattr(args, name) is not None and args.strategy != reader
+    ]
     if args.eso_gains is not None and speed_loop != "eso":
         found.append(f"--eso-gains is ignored by the {speed_loop} speed loop (only --eso reads it)")
     if speed_loop == "none":
@@ -262,9 +258,11 @@ def _config(args: Any) -> tuple[Any, Optional[Any]]:
         lambda_sw=args.lambda_sw,
         cost=args.cost,
         angle_offset=args.angle_offset,
-        node_budget=args.node_budget if args.strategy == "sphere" else None,
-        beam_width=args.beam_width if args.strategy == "sphere" else None,
-        relaxed_bound=args.relaxed_bound if args.strategy == "sphere" else None,
+        **{
+            n: getattr(args, n) if args.strategy == "sphere" else None
+            for n, reader in _READ_BY.items()
+            if reader == "sphere"
+        },  # fmt: skip
         speed_loop=speed_loop,
         eso=args.eso_gains,
         ts=args.ts,

@@ -137,6 +137,17 @@ pub fn int_in(
     }
 }
 
+/// [`int_in`] of an optional argument: `default` when it is not given.
+pub fn int_in_or(
+    obj: Option<&Bound<'_, PyAny>>,
+    default: i64,
+    name: &str,
+    (lo, hi): (i64, i64),
+    allowed: &str,
+) -> PyResult<i64> {
+    obj.map_or(Ok(default), |o| int_in(o, name, lo, hi, allowed))
+}
+
 /// A switching-state index 0..=7 (spec §2), or a `StateIndexError` naming it.
 pub fn state(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<u8> {
     const ALLOWED: &str = "an integer in 0..=7";

@@ -326,39 +326,28 @@ impl Controller {
         #[pyo3(from_py_with = relaxed_bound_arg)] relaxed_bound: bool,
     ) -> PyResult<Self> {
         let motor = MotorParams::from_any(motor)?;
-        let horizon = match horizon {
-            None => strategy.default_horizon(),
-            Some(h) => {
-                let (min, max) = strategy.horizon_range();
-                args::int_in(
-                    h,
-                    "horizon",
-                    min as i64,
-                    max as i64,
-                    &format!("{min} to {max} for strategy '{}'", strategy.name()),
-                )? as usize
-            }
-        };
-        let node_budget = match node_budget {
-            None => core_::DEFAULT_NODE_BUDGET,
-            Some(b) => args::int_in(
-                b,
-                "node_budget",
-                0,
-                core_::MAX_NODE_BUDGET as i64,
-                "an integer of at least 9 x horizon, at most 2**24 (MAX_NODE_BUDGET)",
-            )? as u32,
-        };
-        let beam_width = match beam_width {
-            None => core_::DEFAULT_BEAM_WIDTH,
-            Some(w) => args::int_in(
-                w,
-                "beam_width",
-                0,
-                core_::MAX_BEAM_WIDTH as i64,
-                "an integer from 0 (no beam) to 64 (MAX_BEAM_WIDTH)",
-            )? as u32,
-        };
+        let (min, max) = strategy.horizon_range();
+        let horizon = args::int_in_or(
+            horizon,
+            strategy.default_horizon() as i64,
+            "horizon",
+            (min as i64, max as i64),
+            &format!("{min} to {max} for strategy '{}'", strategy.name()),
+        )? as usize;
+        let node_budget = args::int_in_or(
+            node_budget,
+            core_::DEFAULT_NODE_BUDGET as i64,
+            "node_budget",
+            (0, core_::MAX_NODE_BUDGET as i64),
+            "an integer of at least 9 x horizon, at most 2**24 (MAX_NODE_BUDGET)",
+        )? as u32;
+        let beam_width = args::int_in_or(
+            beam_width,
+            core_::DEFAULT_BEAM_WIDTH as i64,
+            "beam_width",
+            (0, core_::MAX_BEAM_WIDTH as i64),
+            "an integer from 0 (no beam) to 64 (MAX_BEAM_WIDTH)",
+        )? as u32;
         let config = ControllerConfig {
             ts,
             strategy,
